@@ -1,0 +1,19 @@
+# Root config shared by every uwmarl command. Each command reads the groups it needs.
+defaults:
+  - physics: sea50m
+  - data: survey4km
+  - field: default
+  - profile: default
+  - _self_
+
+seed: 0
+device: cpu
+
+hydra:
+  job:
+    chdir: false
+  run:
+    dir: outputs/${hydra:job.name}/${now:%Y-%m-%d_%H-%M-%S}
+  sweep:
+    dir: outputs/multirun/${hydra:job.name}/${now:%Y-%m-%d_%H-%M-%S}
+    subdir: ${hydra:job.num}_${hydra:job.override_dirname}

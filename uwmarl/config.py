@@ -1,0 +1,92 @@
+"""Typed config schemas, registered in Hydra's ConfigStore.
+
+Values live in ``conf/<group>/*.yaml``; their types live here. Each group YAML starts with
+``defaults: [<group>_schema, _self_]`` so Hydra validates it against the dataclass. Entry points call
+:func:`to_object` once and pass plain arguments below; nothing under ``uwmarl`` reads ``cfg``.
+
+Each stage keeps its schema next to its code (``uwmarl/<stage>/config.py``) and registers it with
+:func:`register` at import; :func:`register_all` imports them so one call sets up the store.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+from hydra.core.config_store import ConfigStore
+from omegaconf import DictConfig, OmegaConf
+
+
+def register(group: str, node: type) -> None:
+    """Store ``node`` as ``<group>/<group>_schema`` in Hydra's ConfigStore."""
+    ConfigStore.instance().store(group=group, name=f"{group}_schema", node=node)
+
+
+@dataclass
+class PhysicsConfig:
+    """Layered-sea model of the shaft-rate field (eq 14). Layers: air, seawater, seabed(s)."""
+
+    freq_hz: float = 5.0
+    """Shaft-rate frequency in Hz (typical 1-7 Hz)."""
+    depth_m: list[float] = field(default_factory=lambda: [0.0, 50.0])
+    """Interface depths in m, z positive down: sea surface, seafloor (, deeper interfaces)."""
+    conductivity_s_per_m: list[float] = field(default_factory=lambda: [1e-8, 3.33, 1.0])
+    """One conductivity per layer incl. air (S/m): air, seawater, seabed (, deeper layers)."""
+    moment_am: float = 1.0
+    """Dipole moment in A*m (unknown in practice: a scale)."""
+    heading_rad: float = 0.0
+    """Dipole heading in rad, 0 = x-directed."""
+    source_depth_m: float = 5.0
+    """Target (dipole) depth below the sea surface in m."""
+
+
+@dataclass
+class DataConfig:
+    """A survey site: its extent, the seafloor sensor layout and the measurement noise (eq 16).
+
+    Sensors sit on the seafloor (z = ``physics.depth_m[1]``), evenly spaced along ``n_lines``
+    lines parallel to the x-axis. The localization stage extends this with dataset settings.
+    """
+
+    name: str = "survey4km"
+    site_m: list[float] = field(default_factory=lambda: [-2000.0, 2000.0, -2000.0, 2000.0])
+    """Site extent [x_min, x_max, y_min, y_max] in m."""
+    n_lines: int = 1
+    """Number of sensor lines parallel to the x-axis."""
+    sensors_per_line: int = 40
+    line_y_m: list[float] | None = None
+    """y of each line in m; ``None`` spaces the lines evenly (one line: y = site centre)."""
+    noise_eta: float = 0.1
+    """Relative noise level eta of eq 16 (0.1 = 10 %)."""
+    noise_floor_v_per_m: float = 0.0
+    """Optional additive noise floor in V/m (uniform, same form as eq 16); 0 = off."""
+
+
+@dataclass
+class FieldConfig:
+    """What ``uwmarl-field`` computes: the field along the sensor line for the physics config."""
+
+    n_sources: int = 401
+    """Source positions along the x-axis across the site."""
+    plot: bool = True
+
+
+def register_all() -> None:
+    """Register every schema (idempotent)."""
+    register("physics", PhysicsConfig)
+    register("data", DataConfig)
+    register("field", FieldConfig)
+    # Stages register their own schemas on import.
+    import importlib
+
+    for mod in ("uwmarl.localization.config", "uwmarl.envs.config", "uwmarl.rl.config"):
+        try:
+            importlib.import_module(mod)
+        except ModuleNotFoundError as exc:
+            if exc.name != mod and not mod.startswith(str(exc.name)):
+                raise
+
+
+def to_object(cfg: DictConfig | Any) -> Any:
+    """Convert a (structured) config node to its dataclass instance."""
+    return OmegaConf.to_object(cfg) if isinstance(cfg, DictConfig) else cfg

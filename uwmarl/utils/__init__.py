@@ -1,0 +1,19 @@
+"""Small shared helpers: atomic, verified file I/O and user-facing errors."""
+
+from uwmarl.utils.io import (
+    atomic_torch_save,
+    atomic_write_bytes,
+    atomic_write_json,
+    file_sha256,
+    load_verified,
+)
+from uwmarl.utils.errors import ConfigError
+
+__all__ = [
+    "ConfigError",
+    "atomic_torch_save",
+    "atomic_write_bytes",
+    "atomic_write_json",
+    "file_sha256",
+    "load_verified",
+]

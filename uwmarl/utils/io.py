@@ -1,0 +1,93 @@
+"""Atomic, verified writes: nothing a user produced is lost or half-written.
+
+Every file is written to a temporary sibling, flushed, fsynced and renamed over the target
+(``os.replace`` is atomic on POSIX), so a crash leaves either the old file or the new one.
+``atomic_torch_save`` stores a SHA-256 of the payload in a ``.sha256`` sidecar; ``load_verified``
+checks it before unpickling and raises :class:`~uwmarl.utils.errors.ConfigError` on mismatch.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import json
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import torch
+
+from uwmarl.utils.errors import ConfigError
+
+
+def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> None:
+    """Write ``data`` to ``path`` atomically (temp file + fsync + rename)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def atomic_write_json(path: str | os.PathLike, obj: Any) -> None:
+    """Write ``obj`` as pretty JSON atomically."""
+    atomic_write_bytes(path, (json.dumps(obj, indent=2, sort_keys=True) + "\n").encode())
+
+
+def file_sha256(path: str | os.PathLike) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for chunk in iter(lambda: f.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+def _sidecar(path: Path) -> Path:
+    return path.with_name(path.name + ".sha256")
+
+
+def atomic_torch_save(obj: Any, path: str | os.PathLike) -> str:
+    """``torch.save`` ``obj`` atomically and record its SHA-256 in ``<path>.sha256``.
+
+    Returns the hex digest. The payload is written before the sidecar, so a crash between the two
+    leaves a payload whose digest does not match: :func:`load_verified` then refuses it.
+    """
+    path = Path(path)
+    buf = io.BytesIO()
+    torch.save(obj, buf)
+    data = buf.getvalue()
+    digest = hashlib.sha256(data).hexdigest()
+    atomic_write_bytes(path, data)
+    atomic_write_bytes(_sidecar(path), (digest + "\n").encode())
+    return digest
+
+
+def load_verified(path: str | os.PathLike, *, what: str = "file") -> Any:
+    """Load a file written by :func:`atomic_torch_save` after checking its checksum.
+
+    Raises ConfigError (one line, naming the file) when it is missing, has no checksum, or the
+    checksum does not match.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"{what} not found: {path}")
+    side = _sidecar(path)
+    if not side.is_file():
+        raise ConfigError(f"{what} {path} has no checksum file {side.name}; refusing to load it")
+    expected = side.read_text().strip()
+    data = path.read_bytes()
+    if hashlib.sha256(data).hexdigest() != expected:
+        raise ConfigError(f"{what} {path} is corrupt (checksum mismatch)")
+    try:
+        return torch.load(io.BytesIO(data), map_location="cpu", weights_only=False)
+    except Exception as exc:  # noqa: BLE001 - any unpickling failure is a corrupt file to the user
+        raise ConfigError(f"{what} {path} could not be read: {type(exc).__name__}") from None
