@@ -60,6 +60,37 @@ class DataConfig:
     """Relative noise level eta of eq 16 (0.1 = 10 %)."""
     noise_floor_v_per_m: float = 0.0
     """Optional additive noise floor in V/m (uniform, same form as eq 16); 0 = off."""
+    cell_m: float = 100.0
+    """Side of the square label cells in m; the cells must tile ``site_m`` exactly."""
+    sampling: str = "uniform"
+    """Target positions: ``uniform`` over the site, or ``centres`` (only cell centres, the
+    paper's "distinct positional points", so labels never sit on a cell boundary)."""
+    n_train: int = 100_000
+    """Training samples (distinct target positions)."""
+    n_val: int = 10_000
+    n_test: int = 10_000
+    seed: int = 0
+    """Data seed; the train / val / test streams are spawned from it independently."""
+    representation: str = "logamp_phase"
+    """Network input built from the noisy field: ``logamp_phase`` or ``complex`` (see
+    ``uwmarl.localization.features``)."""
+    resample_noise: bool = True
+    """Draw fresh eq 16 noise for the training split every epoch (val / test noise is fixed)."""
+    heading_range_rad: list[float] | None = None
+    """Nuisance: dipole heading drawn uniformly from [lo, hi] rad per sample; ``None`` = fixed
+    ``physics.heading_rad``."""
+    moment_range_am: list[float] | None = None
+    """Nuisance: dipole moment drawn log-uniformly from [lo, hi] A*m; ``None`` = fixed."""
+    seabed_conductivity_range_s_per_m: list[float] | None = None
+    """Nuisance: seabed conductivity drawn log-uniformly from [lo, hi] S/m; ``None`` = fixed."""
+    water_depth_range_m: list[float] | None = None
+    """Nuisance: water depth drawn uniformly from [lo, hi] m (sensors stay on the seafloor);
+    ``None`` = fixed ``physics.depth_m[1]``."""
+    n_nuisance_models: int = 8
+    """Distinct (seabed conductivity, water depth) earth models drawn when either is randomised;
+    each sample uses one of them (each model costs one field table)."""
+    cache_dir: str = "outputs/cache/localization"
+    """Where generated datasets are cached (key = hash of every value that affects them)."""
 
 
 @dataclass

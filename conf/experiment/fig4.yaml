@@ -1,0 +1,16 @@
+# @package _global_
+# Fig 4: CNN with batch sizes 1-4 at equal epochs. One optimiser step per 1-4 samples is slow on a
+# CPU, so this ablation trains on a 5000-sample set with the paper's constant learning rate.
+#   uwmarl-localize -m +experiment=fig4
+data:
+  n_train: 5000
+  n_val: 2000
+  n_test: 2000
+localizer:
+  epochs: 20
+  lr_schedule: constant
+  n_inversion: 0
+hydra:
+  sweeper:
+    params:
+      localizer.batch_size: 1,2,3,4

@@ -1,0 +1,6 @@
+# @package _global_
+# The localizer of the tracking stage: the 50 m x 50 m site of Table I in 20 m of water, 1 m cells.
+#   uwmarl-localize +experiment=tracking50m
+defaults:
+  - override /data: tracking50m
+  - override /physics: shallow20m

@@ -1,0 +1,13 @@
+# Back-propagation (MLP) baseline: the flattened array through two 256-wide tanh layers (the
+# classic BP net's squashing activation), then the softmax. Same data, loop and optimiser.
+defaults:
+  - localizer_schema
+  - _self_
+name: bp
+hidden: [256, 256]
+activation: tanh
+epochs: 100
+batch_size: 256
+lr: 3.0e-4
+adam_eps: 1.0e-8
+lr_schedule: cosine

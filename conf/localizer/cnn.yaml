@@ -1,0 +1,16 @@
+# The paper's CNN (Sec IV-A, Table I): 4x4 kernels in layers 1-2, 8x8 in layers 3-5, max pooling,
+# one 256-wide fully connected layer, DSoft activation (eq 30), Adam lr 3e-4, eps 1e-8.
+defaults:
+  - localizer_schema
+  - _self_
+name: cnn
+channels: [32, 32, 64, 64, 64]
+kernels: [4, 4, 8, 8, 8]
+pool: [false, true, false, true, false]
+hidden: [256]
+activation: dsoft
+epochs: 100
+batch_size: 256
+lr: 3.0e-4
+adam_eps: 1.0e-8
+lr_schedule: cosine

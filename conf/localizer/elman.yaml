@@ -1,0 +1,15 @@
+# Elman baseline: a tanh RNN (torch.nn.RNN) reading the array sensor by sensor, then the same
+# 256-wide fully connected head and softmax as the CNN. Same data, loop and optimiser.
+defaults:
+  - localizer_schema
+  - _self_
+name: elman
+rnn_hidden: 256
+rnn_layers: 1
+hidden: [256]
+activation: dsoft
+epochs: 100
+batch_size: 256
+lr: 3.0e-4
+adam_eps: 1.0e-8
+lr_schedule: cosine

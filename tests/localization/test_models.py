@@ -1,0 +1,53 @@
+"""Every registered localizer: shapes, gradient flow, input normalisation, registry errors."""
+
+import pytest
+import torch
+
+from uwmarl.localization.config import LocalizerConfig
+from uwmarl.localization.models import MODELS, build_model, model_kwargs
+from uwmarl.utils.errors import ConfigError
+
+
+@pytest.mark.parametrize("name", sorted(MODELS))
+@pytest.mark.parametrize("shape", [(9, 1, 40), (7, 2, 16), (9, 4, 8)])
+def test_logits_shape_and_gradients(name, shape):
+    torch.manual_seed(0)
+    cfg = LocalizerConfig(name=name, channels=[8, 8, 8, 8, 8], hidden=[16], rnn_hidden=16)
+    model = build_model(name, input_shape=shape, n_classes=37, **model_kwargs(name, cfg))
+    x = torch.randn(5, *shape)
+    out = model(x)
+    assert out.shape == (5, 37) and out.dtype == torch.float32
+    out.logsumexp(-1).sum().backward()
+    grads = [p.grad for p in model.parameters()]
+    assert all(g is not None and torch.isfinite(g).all() for g in grads)
+    assert sum(float(g.abs().sum()) for g in grads) > 0
+
+
+@pytest.mark.parametrize("name", sorted(MODELS))
+def test_input_norm_is_fitted_and_saved(name):
+    cfg = LocalizerConfig(name=name, channels=[4] * 5, hidden=[8], rnn_hidden=8)
+    model = build_model(name, input_shape=(3, 1, 8), n_classes=4, **model_kwargs(name, cfg))
+    x = torch.randn(100, 3, 1, 8) * torch.tensor([1.0, 10.0, 100.0]).view(1, 3, 1, 1) + 5
+    model.norm.fit(x)
+    z = model.norm(x)
+    torch.testing.assert_close(z.mean(dim=(0, 2, 3)), torch.zeros(3), atol=1e-4, rtol=0)
+    torch.testing.assert_close(z.std(dim=(0, 2, 3)), torch.ones(3), atol=1e-3, rtol=0)
+    assert "norm.mean" in model.state_dict() and "norm.std" in model.state_dict()
+
+
+def test_unknown_model_and_activation():
+    with pytest.raises(ConfigError, match="unknown localizer 'resnet'"):
+        build_model("resnet", input_shape=(9, 1, 40), n_classes=4)
+    cfg = LocalizerConfig(activation="swish")
+    with pytest.raises(ConfigError, match="localizer.activation"):
+        build_model("cnn", input_shape=(9, 1, 40), n_classes=4, **model_kwargs("cnn", cfg))
+
+
+def test_cnn_kernels_follow_table_1_and_clip_to_the_image():
+    cfg = LocalizerConfig()
+    model = build_model("cnn", input_shape=(9, 8, 40), n_classes=4, **model_kwargs("cnn", cfg))
+    convs = [m for m in model.features if isinstance(m, torch.nn.Conv2d)]
+    assert [c.kernel_size for c in convs] == [(4, 4), (4, 4), (4, 8), (4, 8), (2, 8)]
+    one_line = build_model("cnn", input_shape=(9, 1, 40), n_classes=4, **model_kwargs("cnn", cfg))
+    convs = [m for m in one_line.features if isinstance(m, torch.nn.Conv2d)]
+    assert [c.kernel_size for c in convs] == [(1, 4), (1, 4), (1, 8), (1, 8), (1, 8)]

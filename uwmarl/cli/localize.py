@@ -1,0 +1,95 @@
+"""``uwmarl-localize``: train (``mode=train``) or evaluate (``mode=eval checkpoint=PATH``) a
+localizer, or plot runs' training curves (``mode=figures runs=DIR``, also ``uwmarl-localize-figures
+runs=DIR``). Writes ``metrics.json`` into the run folder and prints the folder last.
+
+``mode``, ``checkpoint`` and ``runs`` are short for ``localizer.mode`` etc.
+"""
+
+from __future__ import annotations
+
+import sys
+
+from omegaconf import DictConfig
+
+from uwmarl.cli._hydra import cli, run_dir
+from uwmarl.config import to_object
+from uwmarl.utils.errors import ConfigError
+from uwmarl.utils.io import atomic_write_json
+
+_SHORT = ("mode", "checkpoint", "runs")
+
+
+def _train(loc, plan, seed: int) -> dict:
+    from uwmarl.localization.models import model_kwargs
+    from uwmarl.localization.pipeline import train_run
+
+    return train_run(
+        plan,
+        name=loc.name,
+        model_kwargs=model_kwargs(loc.name, loc),
+        epochs=loc.epochs,
+        batch_size=loc.batch_size,
+        lr=loc.lr,
+        adam_eps=loc.adam_eps,
+        lr_schedule=loc.lr_schedule,
+        weight_decay=loc.weight_decay,
+        eval_batch_size=loc.eval_batch_size,
+        n_inversion=loc.n_inversion,
+        n_crlb=loc.n_crlb,
+        seed=seed,
+        out_dir=run_dir(),
+    )
+
+
+def _eval(loc, plan, seed: int) -> dict:
+    from uwmarl.localization.pipeline import eval_run
+
+    return eval_run(plan, checkpoint=loc.checkpoint, name=loc.name,
+                    eval_batch_size=loc.eval_batch_size, n_inversion=loc.n_inversion,
+                    n_crlb=loc.n_crlb)
+
+
+MODES = {"train": _train, "eval": _eval}
+
+
+def task(cfg: DictConfig) -> None:
+    from uwmarl.localization.pipeline import DataPlan
+
+    loc = to_object(cfg.localizer)
+    if loc.mode == "figures":
+        from uwmarl.localization.figures import plot_runs
+
+        if not loc.runs:
+            raise ConfigError("mode=figures needs runs=DIR (a run or multirun folder)")
+        atomic_write_json(run_dir() / "metrics.json", plot_runs(loc.runs, run_dir()))
+        return
+    if loc.mode not in MODES:
+        raise ConfigError(f"unknown mode '{loc.mode}'; choose from {sorted([*MODES, 'figures'])}")
+    plan = DataPlan.from_config(to_object(cfg.data), to_object(cfg.physics))
+    metrics = MODES[loc.mode](loc, plan, int(cfg.seed))
+    atomic_write_json(run_dir() / "metrics.json", metrics)
+    for k, v in metrics.items():
+        print(f"{k}: {v:.6g}" if isinstance(v, float) else f"{k}: {v}")
+
+
+def _expand_short(argv: list[str]) -> list[str]:
+    """``mode=eval`` -> ``localizer.mode=eval`` (likewise ``checkpoint``, ``runs``)."""
+    out = []
+    for a in argv:
+        key = a.split("=", 1)[0]
+        out.append(f"localizer.{a}" if "=" in a and key in _SHORT else a)
+    return out
+
+
+_main = cli(task)
+
+
+def main() -> None:
+    sys.argv = [sys.argv[0], *_expand_short(sys.argv[1:])]
+    _main()
+
+
+def figures_main() -> None:
+    """``uwmarl-localize-figures runs=DIR``: ``uwmarl-localize mode=figures runs=DIR``."""
+    sys.argv = [sys.argv[0], "localizer.mode=figures", *_expand_short(sys.argv[1:])]
+    _main()

@@ -1,0 +1,60 @@
+"""Config schema of the ``localizer`` group (``conf/localizer/*.yaml``).
+
+One dataclass covers every registered model: each YAML sets the fields its model reads (the CNN
+reads ``channels`` / ``kernels`` / ``pool``, the Elman net ``rnn_hidden`` / ``rnn_layers``, all of
+them ``hidden``). Training and run settings sit here too, so a sweep over ``localizer`` swaps the
+whole recipe. Registered at import as ``localizer/localizer_schema``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from uwmarl.config import register
+
+
+@dataclass
+class LocalizerConfig:
+    """A localizer (model + training recipe) and what ``uwmarl-localize`` does with it."""
+
+    name: str = "cnn"
+    """Registry key in ``uwmarl.localization.models.MODELS``: ``cnn``, ``elman`` or ``bp``."""
+    channels: list[int] = field(default_factory=lambda: [32, 32, 64, 64, 64])
+    """CNN: output channels of each convolution layer."""
+    kernels: list[int] = field(default_factory=lambda: [4, 4, 8, 8, 8])
+    """CNN: square kernel size of each layer (Table I: 4x4 in layers 1-2, 8x8 in 3-5); clipped
+    to the input's extent along an axis that is shorter than the kernel."""
+    pool: list[bool] = field(default_factory=lambda: [False, True, False, True, False])
+    """CNN: 2x2 max pooling after this layer (clipped like the kernels)."""
+    hidden: list[int] = field(default_factory=lambda: [256])
+    """Fully connected hidden widths before the softmax layer (Table I: 256)."""
+    activation: str = "dsoft"
+    """Hidden activation: ``dsoft`` (eq 30), ``relu``, ``tanh``, ``sigmoid``, ``softsign``."""
+    rnn_hidden: int = 256
+    """Elman: hidden state size."""
+    rnn_layers: int = 1
+    """Elman: stacked recurrent layers."""
+    epochs: int = 100
+    """Training epochs (paper: 100)."""
+    batch_size: int = 256
+    lr: float = 3e-4
+    """Adam learning rate (Table I)."""
+    adam_eps: float = 1e-8
+    """Adam stabilisation constant (Table I's sigma)."""
+    lr_schedule: str = "cosine"
+    """``constant`` (the paper) or ``cosine`` (decay to 0 over the run)."""
+    weight_decay: float = 0.0
+    eval_batch_size: int = 4096
+    n_inversion: int = 200
+    """Test samples also located by gradient inversion (eqs 15, 17); 0 = skip it."""
+    n_crlb: int = 2000
+    """Test positions at which the Cramer-Rao bound is evaluated; 0 = skip it."""
+    mode: str = "train"
+    """``train``, ``eval`` (needs ``checkpoint``) or ``figures`` (needs ``runs``)."""
+    checkpoint: str | None = None
+    """Checkpoint file for ``mode=eval`` (a run's ``checkpoints/best.pt``)."""
+    runs: str | None = None
+    """``mode=figures``: a run folder or a multirun folder holding run folders."""
+
+
+register("localizer", LocalizerConfig)

@@ -1,0 +1,77 @@
+"""The paper's training curves (Figs 3-5) from run folders' ``history.json`` logs.
+
+Given a run folder or a multirun folder, every run below it that has a ``history.json`` becomes
+one curve, labelled by its Hydra overrides (e.g. ``localizer=elman``, ``data.noise_eta=0.2``).
+Writes ``accuracy.png`` (validation and training accuracy vs epoch) and ``loss.png``.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from uwmarl.utils.errors import ConfigError
+
+# Overrides that are the same in every run of an experiment say nothing on a legend.
+_IGNORED = ("+experiment", "experiment", "profile")
+
+
+def find_runs(root: str | Path) -> list[Path]:
+    """Run folders (holding ``history.json``) under ``root``, sorted by job number / name."""
+    root = Path(root)
+    if not root.exists():
+        raise ConfigError(f"runs folder not found: {root}")
+    runs = sorted({p.parent for p in root.rglob("history.json")}, key=_job_key)
+    if not runs:
+        raise ConfigError(f"no run folder with a history.json under {root}")
+    return runs
+
+
+def _job_key(p: Path) -> tuple[int, str]:
+    head = p.name.split("_", 1)[0]
+    return (int(head) if head.isdigit() else 1 << 30, str(p))
+
+
+def run_label(run: Path) -> str:
+    """Legend label: the run's Hydra overrides that vary across runs, else the folder name."""
+    f = run / ".hydra" / "overrides.yaml"
+    if f.is_file():
+        items = [ln.strip()[2:] for ln in f.read_text().splitlines() if ln.strip().startswith("- ")]
+        items = [i for i in items if i.split("=", 1)[0] not in _IGNORED]
+        if items:
+            return ", ".join(items)
+    return run.name
+
+
+def plot_runs(root: str | Path, out_dir: str | Path) -> dict[str, float]:
+    """Plot every run under ``root`` into ``out_dir``; return each run's final val accuracy."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    runs = find_runs(root)
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    hists = {run_label(r): json.loads((r / "history.json").read_text()) for r in runs}
+    summary: dict[str, float] = {}
+    for kind in ("accuracy", "loss"):
+        fig, ax = plt.subplots(figsize=(6.4, 4.2))
+        for label, h in hists.items():
+            ep = [row["epoch"] for row in h]
+            ax.plot(ep, [row[f"val/{kind}"] for row in h], label=f"{label} (val)")
+            ax.plot(ep, [row[f"train/{kind}"] for row in h], ls="--", lw=0.8, alpha=0.7,
+                    color=ax.lines[-1].get_color())
+        ax.set_xlabel("epoch")
+        ax.set_ylabel(kind)
+        if kind == "loss":
+            ax.set_yscale("log")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8, title="solid: validation, dashed: training", title_fontsize=7)
+        fig.tight_layout()
+        fig.savefig(out_dir / f"{kind}.png", dpi=120)
+        plt.close(fig)
+    for label, h in hists.items():
+        summary[f"final_val_accuracy/{label}"] = h[-1]["val/accuracy"]
+        summary[f"best_val_accuracy/{label}"] = max(row["val/accuracy"] for row in h)
+    return summary

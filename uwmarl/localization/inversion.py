@@ -1,0 +1,157 @@
+"""Gradient-based inversion (eqs 15, 17) and the Cramer-Rao bound on the target position.
+
+Both work on the real data vector ``d`` of Sec II-D: the real parts of all field components of all
+sensors followed by their imaginary parts, ``(..., D)`` with ``D = 2 * R * 3``. A *forward*
+callable maps target positions ``xy`` float64 ``(..., 2)`` m to the complex field
+``(..., R, 3)`` V/m (e.g. a :class:`uwmarl.physics.FieldTable` with the moment and heading bound),
+and must be differentiable with respect to ``xy``.
+
+Noise model for the bound: eq 16 as :func:`uwmarl.physics.add_noise` applies it gives each real
+datum ``t_i`` an independent error ``|t_i| * eta * r`` with ``r ~ U[-1, 1]`` (variance
+``(eta t_i)^2 / 3``), plus an optional floor ``floor * r'``. A datum that is exactly zero would
+then be noise-free and carry unbounded information, so the bound, like the eq 17 weights, puts
+a magnitude floor of ``REL_FLOOR`` times the sample's largest datum under the relative term (the
+bound then still scales exactly with ``eta``). The CRLB uses the Gaussian of that variance: a
+uniform error has no Fisher information in the strict sense (its support moves with the
+parameter), so this is the bound for Gaussian noise of equal variance, the usual convention.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+
+import torch
+
+from uwmarl.physics import data_vector
+
+Forward = Callable[[torch.Tensor], torch.Tensor]
+
+
+#: Magnitude floor of the relative noise / eq 17 weights, as a fraction of the sample's largest
+#: datum: 1e-6 keeps every datum that the field's dynamic range across a 4 km site makes useful.
+REL_FLOOR = 1e-6
+
+
+def noise_std(d: torch.Tensor, *, eta: float, floor_v_per_m: float) -> torch.Tensor:
+    """Standard deviation ``(..., D)`` of each real datum of clean data ``d`` under eq 16."""
+    mag = torch.maximum(d.abs(), REL_FLOOR * d.abs().amax(-1, keepdim=True))
+    return ((mag * eta) ** 2 / 3.0 + floor_v_per_m**2 / 3.0).sqrt()
+
+
+def jacobian_xy(forward: Forward, xy: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """Data ``d(xy)`` ``(B, D)`` and its Jacobian ``dd/dxy`` ``(B, D, 2)`` by forward-mode AD.
+
+    Two dual passes (one per coordinate) give the exact derivative of the differentiable
+    forward model at the cost of about two evaluations.
+    """
+    import torch.autograd.forward_ad as fwad
+
+    cols = []
+    d = None
+    for j in range(2):
+        tangent = torch.zeros_like(xy)
+        tangent[..., j] = 1.0
+        with fwad.dual_level():
+            dual = fwad.make_dual(xy, tangent)
+            out = data_vector(forward(dual))
+            primal, tan = fwad.unpack_dual(out)
+        d = primal
+        cols.append(tan)
+    return d, torch.stack(cols, dim=-1)
+
+
+def crlb_rmse(
+    forward: Forward, xy: torch.Tensor, *, eta: float, floor_v_per_m: float
+) -> torch.Tensor:
+    """Cramer-Rao bound on the position RMSE ``(B,)`` m at true positions ``xy`` ``(B, 2)``.
+
+    ``sqrt(trace(F^-1))`` with the Fisher information ``F = J^T Sigma^-1 J`` (2 x 2) of the
+    unbiased estimate of (x, y) from one noisy snapshot. Scales linearly with ``eta`` when the
+    floor is 0. Infinite where ``F`` is singular (e.g. ``eta = 0`` gives 0, no noise no bound).
+    """
+    with torch.no_grad():
+        d, jac = jacobian_xy(forward, xy)
+    std = noise_std(d, eta=eta, floor_v_per_m=floor_v_per_m)
+    jw = jac / std.clamp_min(1e-300).unsqueeze(-1)
+    fim = jw.transpose(-1, -2) @ jw
+    return torch.linalg.inv(fim).diagonal(dim1=-2, dim2=-1).sum(-1).clamp_min(0).sqrt()
+
+
+def weights(d: torch.Tensor, *, rel_err: float, floor_v_per_m: float) -> torch.Tensor:
+    """Eq 17 diagonal weights ``1 / (|d_i| r_i + eta_m)`` for real data ``(..., D)``.
+
+    ``eta_m`` is per sample: the instrument floor, or ``REL_FLOOR`` times the sample's largest
+    datum times ``r_i`` if that is larger (the field spans decades between samples, so one
+    constant cannot be a lower bound for all). Same as :func:`uwmarl.physics.data_weights` with a
+    per-sample floor.
+    """
+    eta_m = (REL_FLOOR * rel_err * d.abs().amax(-1, keepdim=True)).clamp_min(floor_v_per_m)
+    return 1.0 / (d.abs() * rel_err + eta_m)
+
+
+def invert(
+    forward: Forward,
+    d_obs: torch.Tensor,
+    w: torch.Tensor,
+    *,
+    site_m: tuple[float, float, float, float],
+    n_grid: int = 20,
+    n_starts: int = 3,
+    iters: int = 30,
+    chunk: int = 64,
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """Minimise eq 15 ``phi = ||W (d - F(x, y))||^2`` over the target position.
+
+    Multi-start Levenberg-Marquardt (Gauss-Newton with adaptive damping) on the weighted
+    residuals: ``phi`` is evaluated on an ``n_grid x n_grid`` grid of starts across the site,
+    the ``n_starts`` best start LM, and the lowest final misfit wins. Positions are kept inside
+    the site. ``d_obs`` / ``w``: ``(B, D)``; ``forward`` maps ``(B, S, 2)`` -> ``(B, S, R, 3)``
+    (one sample per leading index, e.g. a table with per-sample moment ``(B, 1)``).
+    Returns the estimates ``(B, 2)`` m and their misfit ``(B,)``.
+    """
+    x0, x1, y0, y1 = site_m
+    lo = torch.tensor([x0, y0], dtype=torch.float64)
+    hi = torch.tensor([x1, y1], dtype=torch.float64)
+    gx = x0 + (torch.arange(n_grid, dtype=torch.float64) + 0.5) * (x1 - x0) / n_grid
+    gy = y0 + (torch.arange(n_grid, dtype=torch.float64) + 0.5) * (y1 - y0) / n_grid
+    starts = torch.stack(torch.meshgrid(gx, gy, indexing="ij"), dim=-1).reshape(-1, 2)
+    b = d_obs.shape[0]
+
+    def phi(xy: torch.Tensor) -> torch.Tensor:  # xy (B, S, 2) -> (B, S)
+        r = w[:, None] * (d_obs[:, None] - data_vector(forward(xy)))
+        return r.square().sum(-1)
+
+    with torch.no_grad():  # misfit at every start, a block of starts at a time (memory)
+        scores = torch.cat(
+            [phi(blk.expand(b, -1, -1)) for blk in starts.split(chunk)], dim=-1
+        )
+        best = scores.topk(min(n_starts, starts.shape[0]), dim=-1, largest=False).indices
+    xy = starts[best]  # (B, k, 2)
+    cur = phi(xy).detach()
+    lam = torch.full(cur.shape, 1e-3, dtype=torch.float64)
+    for _ in range(iters):
+        pred, jac = jacobian_xy(forward, xy)  # (B, k, D), (B, k, D, 2)
+        r = w[:, None] * (d_obs[:, None] - pred)
+        jr = -w[:, None, :, None] * jac  # d r / d xy
+        jtj = jr.transpose(-1, -2) @ jr
+        g = (jr.transpose(-1, -2) @ r.unsqueeze(-1)).squeeze(-1)
+        damp = lam[..., None, None] * torch.diag_embed(jtj.diagonal(dim1=-2, dim2=-1) + 1e-30)
+        step = -torch.linalg.solve(jtj + damp, g.unsqueeze(-1)).squeeze(-1)
+        trial = torch.maximum(torch.minimum(xy + step, hi), lo)
+        with torch.no_grad():
+            new = phi(trial)
+        ok = new < cur
+        xy = torch.where(ok[..., None], trial, xy).detach()
+        cur = torch.where(ok, new, cur)
+        lam = torch.where(ok, lam / 3.0, lam * 4.0).clamp(1e-9, 1e9)
+    pick = cur.argmin(dim=-1)
+    ar = torch.arange(b)
+    return xy[ar, pick], cur[ar, pick]
+
+
+def timed(fn: Callable[[], object]) -> tuple[object, float]:
+    """``(fn(), wall seconds)``."""
+    t0 = time.perf_counter()
+    out = fn()
+    return out, time.perf_counter() - t0

@@ -1,0 +1,199 @@
+"""The localizer registry: ``cnn`` (the paper's, eqs 26-30), ``elman`` and ``bp`` baselines.
+
+Every model maps a sensor-array image ``x`` float32 ``(B, C, H, W)`` (C field features, H sensor
+lines, W sensors per line; see :mod:`~uwmarl.localization.features`) to cell logits
+``(B, n_classes)``; the softmax (eq 28) and cross-entropy (eq 29) live in the loss. Each starts
+with :class:`InputNorm`, whose per-channel statistics are fitted on the training split and saved
+with the weights, so a checkpoint is self-contained.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import torch
+from torch import nn
+
+from uwmarl.localization.dsoft import DSoft
+from uwmarl.utils.errors import ConfigError
+
+ACTIVATIONS: dict[str, Callable[[], nn.Module]] = {
+    "dsoft": DSoft,
+    "relu": nn.ReLU,
+    "tanh": nn.Tanh,
+    "sigmoid": nn.Sigmoid,
+    "softsign": nn.Softsign,
+}
+
+
+def activation(name: str) -> nn.Module:
+    if name not in ACTIVATIONS:
+        raise ConfigError(
+            f"unknown localizer.activation '{name}'; choose from {sorted(ACTIVATIONS)}"
+        )
+    return ACTIVATIONS[name]()
+
+
+class InputNorm(nn.Module):
+    """Per-channel standardisation ``(x - mean) / std`` of ``(B, C, H, W)`` inputs."""
+
+    def __init__(self, n_channels: int) -> None:
+        super().__init__()
+        self.register_buffer("mean", torch.zeros(1, n_channels, 1, 1))
+        self.register_buffer("std", torch.ones(1, n_channels, 1, 1))
+
+    @torch.no_grad()
+    def fit(self, x: torch.Tensor) -> None:
+        """Set the statistics from training inputs ``(N, C, H, W)``."""
+        self.mean.copy_(x.mean(dim=(0, 2, 3), keepdim=True))
+        self.std.copy_(x.std(dim=(0, 2, 3), keepdim=True).clamp_min(1e-6))
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return (x - self.mean) / self.std
+
+
+def _mlp(n_in: int, hidden: list[int], n_out: int, act: str) -> nn.Sequential:
+    """Fully connected layers (eqs 26-27) ending in the softmax layer's logits (eq 28)."""
+    layers: list[nn.Module] = []
+    for h in hidden:
+        layers += [nn.Linear(n_in, h), activation(act)]
+        n_in = h
+    layers.append(nn.Linear(n_in, n_out))
+    return nn.Sequential(*layers)
+
+
+class CNN(nn.Module):
+    """Convolution layers with max pooling, then fully connected layers (Sec IV-A, Table I).
+
+    Layer ``i`` is a ``kernels[i]`` square convolution with ``channels[i]`` outputs, stride 1 and
+    zero padding that keeps the image size, then the activation, then 2x2 max pooling where
+    ``pool[i]``. A kernel or pool longer than the current image along an axis is clipped to it:
+    a one-line layout is a 1 x W image, where a 4 x 4 kernel could only ever meet zero padding
+    in its other three rows.
+    """
+
+    def __init__(
+        self,
+        input_shape: tuple[int, int, int],
+        n_classes: int,
+        *,
+        channels: list[int],
+        kernels: list[int],
+        pool: list[bool],
+        hidden: list[int],
+        activation: str,
+    ) -> None:
+        super().__init__()
+        if not (len(channels) == len(kernels) == len(pool)) or not channels:
+            raise ConfigError(
+                "localizer.channels, localizer.kernels and localizer.pool must have the same "
+                f"non-zero length, got {len(channels)}, {len(kernels)}, {len(pool)}"
+            )
+        c, h, w = input_shape
+        self.norm = InputNorm(c)
+        layers: list[nn.Module] = []
+        for c_out, k, p in zip(channels, kernels, pool):
+            kernel = (min(k, h), min(k, w))
+            # 'same' output size; even kernels need one more pad on one side (left/top less)
+            pad = ((kernel[1] - 1) // 2, kernel[1] // 2, (kernel[0] - 1) // 2, kernel[0] // 2)
+            layers += [nn.ZeroPad2d(pad), nn.Conv2d(c, c_out, kernel), _act(activation)]
+            if p:
+                win = (min(2, h), min(2, w))
+                layers.append(nn.MaxPool2d(win))
+                h, w = h // win[0], w // win[1]
+            c = c_out
+        self.features = nn.Sequential(*layers)
+        self.head = _mlp(c * h * w, hidden, n_classes, activation)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return self.head(self.features(self.norm(x)).flatten(1))
+
+
+def _act(name: str) -> nn.Module:
+    return activation(name)
+
+
+class Elman(nn.Module):
+    """Elman network (``torch.nn.RNN``, tanh) reading the array column by column.
+
+    Step ``j`` of the sequence is the ``C * H`` features of sensor ``j`` on every line; the final
+    hidden state goes through the fully connected head.
+    """
+
+    def __init__(
+        self,
+        input_shape: tuple[int, int, int],
+        n_classes: int,
+        *,
+        rnn_hidden: int,
+        rnn_layers: int,
+        hidden: list[int],
+        activation: str,
+    ) -> None:
+        super().__init__()
+        c, h, _ = input_shape
+        self.norm = InputNorm(c)
+        self.rnn = nn.RNN(c * h, rnn_hidden, num_layers=rnn_layers, batch_first=True)
+        self.head = _mlp(rnn_hidden, hidden, n_classes, activation)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        x = self.norm(x)
+        seq = x.flatten(1, 2).transpose(1, 2)  # (B, W, C*H)
+        _, h_n = self.rnn(seq)
+        return self.head(h_n[-1])
+
+
+class BP(nn.Module):
+    """Back-propagation network: the flattened array through fully connected layers."""
+
+    def __init__(
+        self,
+        input_shape: tuple[int, int, int],
+        n_classes: int,
+        *,
+        hidden: list[int],
+        activation: str,
+    ) -> None:
+        super().__init__()
+        c, h, w = input_shape
+        self.norm = InputNorm(c)
+        self.net = _mlp(c * h * w, hidden, n_classes, activation)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return self.net(self.norm(x).flatten(1))
+
+
+@dataclass(frozen=True)
+class ModelEntry:
+    """A registered model: its class and the ``localizer.*`` keys its constructor takes."""
+
+    cls: type[nn.Module]
+    keys: tuple[str, ...]
+
+
+MODELS: dict[str, ModelEntry] = {
+    "cnn": ModelEntry(CNN, ("channels", "kernels", "pool", "hidden", "activation")),
+    "elman": ModelEntry(Elman, ("rnn_hidden", "rnn_layers", "hidden", "activation")),
+    "bp": ModelEntry(BP, ("hidden", "activation")),
+}
+
+
+def model_kwargs(name: str, settings: object) -> dict:
+    """The constructor arguments of model ``name`` picked from ``settings`` (a LocalizerConfig)."""
+    entry = _entry(name)
+    return {k: getattr(settings, k) for k in entry.keys}
+
+
+def _entry(name: str) -> ModelEntry:
+    if name not in MODELS:
+        raise ConfigError(f"unknown localizer '{name}'; choose from {sorted(MODELS)}")
+    return MODELS[name]
+
+
+def build_model(
+    name: str, *, input_shape: tuple[int, int, int], n_classes: int, **kwargs: object
+) -> nn.Module:
+    """Instantiate registered model ``name`` for ``(C, H, W)`` inputs and ``n_classes`` cells."""
+    entry = _entry(name)
+    return entry.cls(tuple(input_shape), n_classes, **{k: kwargs[k] for k in entry.keys})

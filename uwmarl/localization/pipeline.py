@@ -1,0 +1,308 @@
+"""What ``uwmarl-localize`` does, as plain functions: train a localizer, evaluate a checkpoint.
+
+:func:`train_run` generates (or loads) the three splits, trains with :func:`~.train.train`,
+reloads the best checkpoint and measures it on the test split with :func:`evaluate_model`;
+:func:`eval_run` does the last step for a saved checkpoint on freshly generated data. Both return
+the flat metrics that the entry point writes to ``metrics.json``.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import torch
+from torch import nn
+
+from uwmarl.localization.dataset import DatasetSpec, load_split, noisy_field, stream_seed
+from uwmarl.localization.evaluate import (
+    classification_metrics,
+    error_stats,
+    latency,
+    position_estimates,
+    predict_logits,
+)
+from uwmarl.localization.features import make_features, n_channels
+from uwmarl.localization.inversion import crlb_rmse, invert, weights
+from uwmarl.localization.models import build_model
+from uwmarl.localization.train import train
+from uwmarl.physics import data_vector
+from uwmarl.utils.errors import ConfigError
+from uwmarl.utils.io import load_verified
+
+CHECKPOINT_FORMAT = 1
+
+
+@dataclass(frozen=True)
+class DataPlan:
+    """A dataset request: the clean-field spec plus sizes, seed, noise and input representation."""
+
+    spec: DatasetSpec
+    n_train: int
+    n_val: int
+    n_test: int
+    seed: int
+    noise_eta: float
+    noise_floor_v_per_m: float
+    representation: str
+    resample_noise: bool
+    cache_dir: str | None
+
+    @classmethod
+    def from_config(cls, data: object, physics: object) -> DataPlan:
+        plan = cls(
+            spec=DatasetSpec.from_config(data, physics),
+            n_train=int(data.n_train),
+            n_val=int(data.n_val),
+            n_test=int(data.n_test),
+            seed=int(data.seed),
+            noise_eta=float(data.noise_eta),
+            noise_floor_v_per_m=float(data.noise_floor_v_per_m),
+            representation=str(data.representation),
+            resample_noise=bool(data.resample_noise),
+            cache_dir=data.cache_dir,
+        )
+        if plan.noise_eta < 0:
+            raise ConfigError(f"data.noise_eta must be >= 0, got {plan.noise_eta}")
+        if plan.noise_floor_v_per_m < 0:
+            raise ConfigError(
+                f"data.noise_floor_v_per_m must be >= 0, got {plan.noise_floor_v_per_m}"
+            )
+        n_channels(plan.representation)
+        return plan
+
+    @property
+    def input_shape(self) -> tuple[int, int, int]:
+        return (n_channels(self.representation), self.spec.n_lines, self.spec.sensors_per_line)
+
+    def split(self, name: str, *, progress: bool = True) -> dict[str, torch.Tensor]:
+        n = {"train": self.n_train, "val": self.n_val, "test": self.n_test}[name]
+        return load_split(self.spec, split=name, n=n, seed=self.seed, cache_dir=self.cache_dir,
+                          progress=progress)
+
+    def noisy(self, clean: dict[str, torch.Tensor], name: str, *extra: int) -> torch.Tensor:
+        """Noisy field of a split; ``extra`` (e.g. the epoch) selects another noise stream."""
+        return noisy_field(
+            clean["field"],
+            eta=self.noise_eta,
+            floor_v_per_m=self.noise_floor_v_per_m,
+            seed=stream_seed(self.seed, name, "noise", *extra),
+        )
+
+    def inputs(self, field: torch.Tensor) -> torch.Tensor:
+        return make_features(
+            field,
+            representation=self.representation,
+            n_lines=self.spec.n_lines,
+            sensors_per_line=self.spec.sensors_per_line,
+        )
+
+
+def _meta(plan: DataPlan, name: str, kwargs: dict) -> dict:
+    """What a checkpoint must record to be rebuilt and checked against new data."""
+    return {
+        "format": CHECKPOINT_FORMAT,
+        "model": name,
+        "kwargs": kwargs,
+        "input_shape": list(plan.input_shape),
+        "representation": plan.representation,
+        "grid": plan.spec.grid().as_dict(),
+        "spec": plan.spec.cache_params("train", plan.n_train, plan.seed),
+    }
+
+
+def train_run(
+    plan: DataPlan,
+    *,
+    name: str,
+    model_kwargs: dict,
+    epochs: int,
+    batch_size: int,
+    lr: float,
+    adam_eps: float,
+    lr_schedule: str,
+    weight_decay: float,
+    eval_batch_size: int,
+    n_inversion: int,
+    n_crlb: int,
+    seed: int,
+    out_dir: Path,
+    progress: bool = True,
+) -> dict[str, float]:
+    """Train localizer ``name`` on ``plan``'s data; return test metrics of the best checkpoint."""
+    grid = plan.spec.grid()
+    torch.manual_seed(seed)
+    model = build_model(name, input_shape=plan.input_shape, n_classes=grid.n_classes,
+                        **model_kwargs)
+    t0 = time.perf_counter()
+    clean = {s: plan.split(s, progress=progress) for s in ("train", "val", "test")}
+    data_s = time.perf_counter() - t0
+    x_fixed = plan.inputs(plan.noisy(clean["train"], "train"))
+    model.norm.fit(x_fixed)
+
+    def train_inputs(epoch: int) -> torch.Tensor:
+        if not plan.resample_noise or epoch == 1:
+            return x_fixed
+        return plan.inputs(plan.noisy(clean["train"], "train", epoch))
+
+    x_val = plan.inputs(plan.noisy(clean["val"], "val"))
+    t1 = time.perf_counter()
+    history = train(
+        model,
+        train_inputs=train_inputs,
+        train_labels=clean["train"]["label"],
+        val_inputs=x_val,
+        val_labels=clean["val"]["label"],
+        epochs=epochs,
+        batch_size=batch_size,
+        lr=lr,
+        adam_eps=adam_eps,
+        lr_schedule=lr_schedule,
+        weight_decay=weight_decay,
+        seed=seed,
+        out_dir=out_dir,
+        checkpoint_meta=_meta(plan, name, model_kwargs),
+        eval_batch_size=eval_batch_size,
+        progress=progress,
+    )
+    train_s = time.perf_counter() - t1
+    best = load_verified(Path(out_dir) / "checkpoints" / "best.pt", what="checkpoint")
+    model.load_state_dict(best["state_dict"])
+    metrics = {
+        "localizer": name,
+        "train/epochs": epochs,
+        "train/best_epoch": int(best["epoch"]),
+        "train/final_accuracy": history[-1]["train/accuracy"],
+        "val/best_accuracy": float(best["val_accuracy"]),
+        "time/data_s": data_s,
+        "time/train_s": train_s,
+        "model/parameters": sum(p.numel() for p in model.parameters()),
+    }
+    metrics |= evaluate_model(model, plan, clean["test"], eval_batch_size=eval_batch_size,
+                              n_inversion=n_inversion, n_crlb=n_crlb)
+    return metrics
+
+
+def load_checkpoint(path: str | None, plan: DataPlan, *, name: str | None) -> nn.Module:
+    """Rebuild a trained model from ``path`` and check it fits ``plan``'s data.
+
+    Raises ConfigError (naming the file) when it is missing or corrupt, was trained as another
+    model than ``name`` (``None`` accepts any), or for another input shape or label grid.
+    """
+    if not path:
+        raise ConfigError("mode=eval needs checkpoint=PATH (a run's checkpoints/best.pt)")
+    ckpt = load_verified(path, what="checkpoint")
+    if not isinstance(ckpt, dict) or ckpt.get("format") != CHECKPOINT_FORMAT:
+        raise ConfigError(f"checkpoint {path} is not a uwmarl localizer checkpoint")
+    if name is not None and ckpt["model"] != name:
+        raise ConfigError(
+            f"checkpoint {path} holds a '{ckpt['model']}' model, localizer is '{name}'"
+        )
+    if list(ckpt["input_shape"]) != list(plan.input_shape):
+        raise ConfigError(
+            f"checkpoint {path} expects inputs {tuple(ckpt['input_shape'])}, the data config "
+            f"gives {plan.input_shape} (data.representation / n_lines / sensors_per_line)"
+        )
+    if ckpt["grid"] != plan.spec.grid().as_dict():
+        raise ConfigError(
+            f"checkpoint {path} was trained on label grid {ckpt['grid']}, the data config gives "
+            f"{plan.spec.grid().as_dict()} (data.site_m / data.cell_m)"
+        )
+    model = build_model(ckpt["model"], input_shape=tuple(ckpt["input_shape"]),
+                        n_classes=plan.spec.grid().n_classes, **ckpt["kwargs"])
+    model.load_state_dict(ckpt["state_dict"])
+    model.eval()
+    model.checkpoint_name = ckpt["model"]  # for the metrics
+    return model
+
+
+def eval_run(
+    plan: DataPlan,
+    *,
+    checkpoint: str | None,
+    name: str | None,
+    eval_batch_size: int,
+    n_inversion: int,
+    n_crlb: int,
+    progress: bool = True,
+) -> dict[str, float]:
+    """Evaluate a checkpoint on the test split that ``plan`` generates (any seed / noise)."""
+    model = load_checkpoint(checkpoint, plan, name=name)
+    test = plan.split("test", progress=progress)
+    out = {"localizer": model.checkpoint_name, "checkpoint": str(checkpoint)}
+    out |= evaluate_model(model, plan, test, eval_batch_size=eval_batch_size,
+                          n_inversion=n_inversion, n_crlb=n_crlb)
+    return out
+
+
+def nominal_table(plan: DataPlan):
+    """The fast forward model of the nominal earth (what the inversion and the CRLB assume)."""
+    from uwmarl.physics import FieldTable
+
+    s = plan.spec
+    return FieldTable(s.sensors(), source_depth=s.source_depth_m, freq=s.freq_hz,
+                      depth=s.depth_m, conductivity=s.conductivity_s_per_m)
+
+
+def evaluate_model(
+    model: nn.Module,
+    plan: DataPlan,
+    test: dict[str, torch.Tensor],
+    *,
+    eval_batch_size: int,
+    n_inversion: int,
+    n_crlb: int,
+) -> dict[str, float]:
+    """Test metrics of ``model``; with ``n_crlb`` / ``n_inversion`` > 0 also the CRLB and the
+    gradient inversion on the first that many test samples, and RMSE / CRLB ratios."""
+    grid = plan.spec.grid()
+    noisy = plan.noisy(test, "test")
+    x = plan.inputs(noisy)
+    t0 = time.perf_counter()
+    logits = predict_logits(model, x, batch_size=eval_batch_size)
+    pred_s = time.perf_counter() - t0
+    out = classification_metrics(logits, test["label"], test["xy"], grid, prefix="test")
+    out["time/latency_b1_ms"] = 1e3 * latency(model, x, batch_size=1, repeats=50)
+    out["time/throughput_b1024_per_s"] = 1024 / latency(model, x, batch_size=1024, repeats=5)
+    out["time/test_predict_s"] = pred_s
+    centre, mean = position_estimates(logits, grid)
+    table = nominal_table(plan) if (n_crlb > 0 or n_inversion > 0) else None
+
+    def bound(idx: slice) -> torch.Tensor:
+        m, h = test["moment"][idx], test["heading"][idx]
+        return crlb_rmse(lambda p: table(p, moment=m, heading=h), test["xy"][idx],
+                         eta=plan.noise_eta, floor_v_per_m=plan.noise_floor_v_per_m)
+
+    def rms(v: torch.Tensor) -> float:
+        return float(v.double().square().mean().sqrt())
+
+    if n_crlb > 0:
+        idx = slice(0, min(n_crlb, len(test["label"])))
+        crlb = rms(bound(idx))
+        out["crlb/rmse_m"] = crlb
+        out["crlb/n"] = idx.stop
+        out["test/crlb_ratio_centre"] = rms((centre[idx] - test["xy"][idx]).norm(dim=-1)) / crlb
+        out["test/crlb_ratio_mean"] = rms((mean[idx] - test["xy"][idx]).norm(dim=-1)) / crlb
+    if n_inversion > 0:
+        idx = slice(0, min(n_inversion, len(test["label"])))
+        m, h = test["moment"][idx, None], test["heading"][idx, None]
+        d = data_vector(noisy[idx])
+        w = weights(d, rel_err=max(plan.noise_eta, 1e-3), floor_v_per_m=plan.noise_floor_v_per_m)
+        t0 = time.perf_counter()
+        xy_hat, _ = invert(lambda p: table(p, moment=m, heading=h), d, w,
+                           site_m=plan.spec.site_m)
+        inv_s = time.perf_counter() - t0
+        err = (xy_hat - test["xy"][idx]).norm(dim=-1)
+        hit = grid.index(xy_hat) == test["label"][idx]
+        out["inversion/accuracy"] = float(hit.double().mean())
+        out |= error_stats(err, "inversion/err")
+        out["inversion/n"] = idx.stop
+        out["inversion/time_per_sample_s"] = inv_s / idx.stop
+        crlb_inv = rms(bound(idx))
+        out["inversion/crlb_rmse_m"] = crlb_inv
+        out["inversion/crlb_ratio"] = rms(err) / crlb_inv
+        out["time/speedup_vs_inversion"] = (
+            out["inversion/time_per_sample_s"] * out["time/throughput_b1024_per_s"]
+        )
+    return out

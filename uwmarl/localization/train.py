@@ -1,0 +1,139 @@
+"""One training loop for every registered localizer: Adam on softmax cross-entropy (eqs 28-35).
+
+Per epoch it logs namespaced scalars to TensorBoard (``train/loss``, ``train/accuracy``,
+``val/loss``, ``val/accuracy``, ``train/lr``, ``time/epoch_s``, ``time/samples_per_s``), appends
+them to ``history.json`` and writes ``checkpoints/last.pt`` (and ``best.pt`` when the validation
+accuracy improves) atomically with checksums.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import torch
+from torch import nn
+from torch.utils.tensorboard import SummaryWriter
+from tqdm import tqdm
+
+from uwmarl.localization.evaluate import predict_logits
+from uwmarl.utils.errors import ConfigError
+from uwmarl.utils.io import atomic_torch_save, atomic_write_json
+
+LR_SCHEDULES = ("constant", "cosine")
+
+
+def lr_factor(schedule: str, step: int, total: int) -> float:
+    """Learning-rate multiplier at optimiser step ``step`` of ``total``."""
+    if schedule == "constant":
+        return 1.0
+    return 0.5 * (1.0 + math.cos(math.pi * min(step, total) / max(total, 1)))
+
+
+def train(
+    model: nn.Module,
+    *,
+    train_inputs: Callable[[int], torch.Tensor],
+    train_labels: torch.Tensor,
+    val_inputs: torch.Tensor,
+    val_labels: torch.Tensor,
+    epochs: int,
+    batch_size: int,
+    lr: float,
+    adam_eps: float,
+    lr_schedule: str,
+    weight_decay: float,
+    seed: int,
+    out_dir: Path,
+    checkpoint_meta: dict,
+    eval_batch_size: int = 4096,
+    progress: bool = True,
+) -> list[dict[str, float]]:
+    """Train ``model`` in place; return the per-epoch history.
+
+    ``train_inputs(epoch)`` gives the training inputs ``(N, C, H, W)`` of that epoch (fresh noise
+    per epoch, or the same tensor); labels are int64 ``(N,)``. ``checkpoint_meta`` is stored in
+    every checkpoint next to the weights (model name, constructor arguments, input shape, grid).
+    """
+    if epochs < 1:
+        raise ConfigError(f"localizer.epochs must be >= 1, got {epochs}")
+    if batch_size < 1:
+        raise ConfigError(f"localizer.batch_size must be >= 1, got {batch_size}")
+    if not lr > 0:
+        raise ConfigError(f"localizer.lr must be > 0, got {lr}")
+    if lr_schedule not in LR_SCHEDULES:
+        raise ConfigError(f"unknown localizer.lr_schedule '{lr_schedule}'; use {LR_SCHEDULES}")
+    torch.manual_seed(seed)
+    out_dir = Path(out_dir)
+    opt = torch.optim.Adam(model.parameters(), lr=lr, eps=adam_eps, weight_decay=weight_decay)
+    n = train_labels.numel()
+    steps_per_epoch = math.ceil(n / batch_size)
+    total = epochs * steps_per_epoch
+    sched = torch.optim.lr_scheduler.LambdaLR(
+        opt, lambda s: lr_factor(lr_schedule, s, total)
+    )
+    loss_fn = nn.CrossEntropyLoss()  # eqs 28-29: softmax + cross-entropy on the logits
+    writer = SummaryWriter(log_dir=str(out_dir / "tb"))
+    history: list[dict[str, float]] = []
+    best = -1.0
+    shuffle = torch.Generator().manual_seed(seed)
+    for epoch in range(1, epochs + 1):
+        t0 = time.perf_counter()
+        x = train_inputs(epoch)
+        model.train()
+        perm = torch.randperm(n, generator=shuffle)
+        loss_sum, correct = 0.0, 0
+        lr_now = opt.param_groups[0]["lr"]
+        bar = tqdm(perm.split(batch_size), desc=f"epoch {epoch}/{epochs}", leave=False,
+                   disable=not progress)
+        for idx in bar:
+            xb, yb = x[idx], train_labels[idx]
+            logits = model(xb)
+            loss = loss_fn(logits, yb)
+            opt.zero_grad(set_to_none=True)
+            loss.backward()
+            opt.step()
+            sched.step()
+            loss_sum += float(loss.detach()) * idx.numel()
+            correct += int((logits.argmax(-1) == yb).sum())
+        train_s = time.perf_counter() - t0
+        val_logits = predict_logits(model, val_inputs, batch_size=eval_batch_size)
+        row = {
+            "epoch": epoch,
+            "train/loss": loss_sum / n,
+            "train/accuracy": correct / n,
+            "val/loss": float(loss_fn(val_logits, val_labels)),
+            "val/accuracy": float((val_logits.argmax(-1) == val_labels).double().mean()),
+            "train/lr": lr_now,
+            "time/epoch_s": time.perf_counter() - t0,
+            "time/samples_per_s": n / train_s,
+        }
+        history.append(row)
+        for k, v in row.items():
+            if k != "epoch":
+                writer.add_scalar(k, v, epoch)
+        writer.flush()
+        atomic_write_json(out_dir / "history.json", history)
+        state = {
+            **checkpoint_meta,
+            "state_dict": model.state_dict(),
+            "optimizer": opt.state_dict(),
+            "scheduler": sched.state_dict(),
+            "epoch": epoch,
+            "val_accuracy": row["val/accuracy"],
+        }
+        atomic_torch_save(state, out_dir / "checkpoints" / "last.pt")
+        if row["val/accuracy"] > best:
+            best = row["val/accuracy"]
+            atomic_torch_save(state, out_dir / "checkpoints" / "best.pt")
+        if progress:
+            print(
+                f"epoch {epoch:3d}  train/loss {row['train/loss']:.4f}  "
+                f"train/acc {row['train/accuracy']:.4f}  val/acc {row['val/accuracy']:.4f}  "
+                f"{row['time/epoch_s']:.1f}s",
+                flush=True,
+            )
+    writer.close()
+    return history
