@@ -3,6 +3,7 @@ defaults:
   - physics: sea50m
   - data: survey4km
   - field: default
+  - localizer: cnn
   - profile: default
   - _self_
 
