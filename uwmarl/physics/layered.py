@@ -16,9 +16,10 @@ are the direct wave :math:`\frac{Z}{2}e^{-\Gamma|z-z'|}` plus
 .. math::  V_r = \tfrac{Z}{2}\,[P e^{-\Gamma(z-z_t)} + Q e^{-\Gamma(z_b-z)}],\qquad
            I_r = \tfrac12\,[P e^{-\Gamma(z-z_t)} - Q e^{-\Gamma(z_b-z)}],
 
-.. math::  P = R_t\,\frac{e^{-\Gamma(z'-z_t)} + R_b e^{-\Gamma(2z_b-z'-z_t)}}{1-R_tR_b e^{-2\Gamma d}},
-           \quad
-           Q = R_b\,\frac{e^{-\Gamma(z_b-z')} + R_t e^{-\Gamma(z_b+z'-2z_t)}}{1-R_tR_b e^{-2\Gamma d}}.
+.. math::  P = R_t\,\frac{e^{-\Gamma(z'-z_t)} + R_b e^{-\Gamma(2z_b-z'-z_t)}}
+               {1-R_tR_b e^{-2\Gamma d}},\quad
+           Q = R_b\,\frac{e^{-\Gamma(z_b-z')} + R_t e^{-\Gamma(z_b+z'-2z_t)}}
+               {1-R_tR_b e^{-2\Gamma d}}.
 
 Only these reflected parts are transformed numerically (the direct wave is the closed-form whole
 space, :mod:`uwmarl.physics.wholespace`). With :math:`d = (x_r-x_s, y_r-y_s)` and unit dipole
@@ -29,8 +30,8 @@ direction :math:`\hat p`, the space-domain fields (eq 14 of the paper, made expl
            E_z = \frac{(\hat p\cdot d)\,\tilde C}{2\pi\sigma_1},
 
 .. math::  S = \int \tfrac{\lambda}{2}(V^{TM}+V^{TE}) J_0(\lambda r)\,d\lambda,\quad
-           \tilde T = -\int \tfrac{\lambda^3}{2}(V^{TM}-V^{TE})\,\frac{J_2(\lambda r)}{(\lambda r)^2}
-           d\lambda,\quad
+           \tilde T = -\int \tfrac{\lambda^3}{2}(V^{TM}-V^{TE})
+           \frac{J_2(\lambda r)}{(\lambda r)^2}\,d\lambda,\quad
            \tilde C = \int \lambda^3 I^{TM}\,\frac{J_1(\lambda r)}{\lambda r}\,d\lambda,
 
 which follow from the angular integrals of :math:`\hat k\hat k` and
