@@ -81,7 +81,7 @@ def _as_positions(name: str, x, *, ndim: int | None = None) -> torch.Tensor:
 
 
 def _check_in_water(name: str, z: torch.Tensor, model: LayerModel) -> None:
-    zmin, zmax = float(z.min()), float(z.max())
+    zmin, zmax = float(z.detach().min()), float(z.detach().max())
     top, bot = model.water_top, model.water_bottom
     if zmin < top or zmax > bot:
         bad = zmin if zmin < top else zmax
@@ -220,7 +220,7 @@ def hed_field(
         mom_f = mom.reshape(*batch).reshape(-1) if mom.numel() > 1 else mom.reshape(())
         hd = torch.broadcast_to(torch.as_tensor(heading, dtype=torch.float64), batch).reshape(-1)
         mom_f = torch.broadcast_to(mom_f, zs_all.shape)
-        r_max = max(float(_offsets(d.detach()).max()) * 1.01, 10.0)
+        r_max = max(float(_offsets(d.detach()).max()) * 1.01, 2.0e4)
         parts, index = [], []
         for zs in torch.unique(zs_all).tolist():
             sel = torch.nonzero(zs_all == zs).squeeze(-1)
@@ -265,7 +265,8 @@ class FieldTable:
         source_depth: depth of every source in m.
         freq, depth, conductivity: as in :func:`hed_field`.
         r_max: largest horizontal offset in m the table must serve (default 20 km).
-        delta: lattice spacing in ln r.
+        delta: kernel lattice spacing in ln(lambda); offsets are tabulated ``oversample`` times
+            finer (default 0.05 / 4: a 12 m step at 1 km, 50 m at 4 km).
     """
 
     def __init__(
@@ -278,6 +279,7 @@ class FieldTable:
         conductivity: Sequence[float],
         r_max: float = 2.0e4,
         delta: float = 0.05,
+        oversample: int = 4,
     ):
         self.model = layer_model(freq, depth, conductivity)
         self.rec = _as_positions("rec", rec, ndim=2).detach().clone()
@@ -294,7 +296,9 @@ class FieldTable:
         coef, u0, scale_a = [], [], []
         for zr in z_unique.tolist():
             a = _a_min(self.model, self.source_depth, zr)
-            filt = LatticeFilter(r_min=R_EPS, r_max=self.r_max, a_min=a, delta=delta)
+            filt = LatticeFilter(
+                r_min=R_EPS, r_max=self.r_max, a_min=a, delta=delta, oversample=oversample
+            )
             lam = torch.as_tensor(filt.lam, dtype=torch.float64)
             kern = reflected_kernels(lam, z_src=self.source_depth, z_rec=zr, model=self.model)
             r_lat = torch.as_tensor(filt.r, dtype=torch.float64)

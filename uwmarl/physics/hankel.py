@@ -140,24 +140,26 @@ _M_RANGE = 4096
 
 
 @functools.lru_cache(maxsize=16)
-def _phi_table(delta: float, nu: int, mu: int) -> np.ndarray:
-    """Filter values ``phi(m * delta)`` for m in [-_M_RANGE, _M_RANGE) (float64).
+def _phi_table(delta: float, nu: int, mu: int, oversample: int = 1) -> np.ndarray:
+    """Filter values ``phi(m * delta / oversample)`` for m in [-M, M), M = _M_RANGE * oversample.
 
-    With midpoint nodes omega_k = (k + 1/2) d_omega on [0, pi/delta] and d_omega delta = pi / n,
-    the Fourier integral is a length-2n inverse DFT; phi is real since H(-omega) = conj(H(omega)).
+    With midpoint nodes omega_k = (k + 1/2) d_omega on [0, pi/delta] and
+    d_omega * delta / oversample = pi / n, the Fourier integral is a length-2n inverse DFT; phi is
+    real since H(-omega) = conj(H(omega)).
     """
     om_nyq = np.pi / delta
     # erfc edge: W = 1 - 1e-11 up to om_nyq - 9.6 w (31 rad/unit for delta = 0.05, where the
     # kernels' spectra are down to ~e^{-pi 31 / 2}) and W = 1e-11 at the Nyquist frequency.
     width = 0.05 * om_nyq
     centre = om_nyq - 4.8 * width
-    n = 2 * _M_RANGE
-    d_om = om_nyq / n
+    n = 2 * _M_RANGE * oversample
+    d_om = om_nyq / (2 * _M_RANGE)
     om = (np.arange(n) + 0.5) * d_om
+    om = om[: 2 * _M_RANGE]  # nodes up to the Nyquist frequency of the kernel lattice
     hw = _mellin_bessel(om, nu, mu) * (0.5 * erfc((om - centre) / width))
     spec = np.zeros(2 * n, dtype=np.complex128)
-    spec[:n] = hw
-    m = np.arange(-_M_RANGE, _M_RANGE)
+    spec[: hw.size] = hw
+    m = np.arange(-_M_RANGE * oversample, _M_RANGE * oversample)
     # sum_k H_k exp(i (k + 1/2) d_om m delta) = exp(i pi m / 2n) * sum_k H_k exp(2 pi i k m / 2n)
     series = np.fft.ifft(spec) * (2 * n)
     vals = np.exp(1j * np.pi * m / (2 * n)) * series[m % (2 * n)]
@@ -165,40 +167,49 @@ def _phi_table(delta: float, nu: int, mu: int) -> np.ndarray:
 
 
 class LatticeFilter:
-    """Lagged-convolution evaluation of the three transforms on ``r_n = exp(n * delta)``.
+    """Lagged-convolution evaluation of the three transforms on ``r_n = exp(n * delta / q)``.
+
+    The kernel is sampled on ``lambda_j = exp(-j * delta)``; the offsets on a lattice ``q`` times
+    finer (``q = oversample``), which only needs ``phi`` at finer shifts. The finer offset lattice
+    lets a cubic spline follow the seabed lateral wave (``exp(-(1+i) r / skin depth)``) out to
+    kilometres.
 
     Args:
-        delta: lattice spacing in ln(r) and ln(lambda) (0.05 = 46 points per decade).
         r_min, r_max: offsets to cover in m.
         a_min: shortest reflected path in m (sets the kernel's upper cut-off).
+        delta: kernel lattice spacing in ln(lambda) (0.05 = 46 points per decade).
+        oversample: offset lattice refinement ``q``.
     """
 
-    def __init__(self, *, r_min: float, r_max: float, a_min: float, delta: float = 0.05):
+    def __init__(
+        self, *, r_min: float, r_max: float, a_min: float, delta: float = 0.05, oversample: int = 1
+    ):
         self.delta = delta
-        self.n_lo = math.floor(math.log(r_min) / delta) - 2
-        self.n_hi = math.ceil(math.log(r_max) / delta) + 2
+        q = int(oversample)
+        step = delta / q
+        self.n = np.arange(math.floor(math.log(r_min) / step) - 2,
+                           math.ceil(math.log(r_max) / step) + 3)
+        self.r = np.exp(self.n * step)
         lam_max = KERNEL_DECAY / a_min
         # phi(s) decays like a Gaussian for s > ~4 and like e^{s} for s -> -inf: below
         # ln(r lambda) = -40 nothing contributes at 1e-16.
         j_lo = math.floor(-math.log(lam_max) / delta)  # lambda_j = exp(-j delta) <= lam_max
-        j_hi = math.ceil((40.0 + self.n_hi * delta) / delta)
+        j_hi = math.ceil((40.0 + math.log(self.r[-1])) / delta)
         self.j = np.arange(j_lo, j_hi + 1)
         self.lam = np.exp(-self.j * delta)
-        self.n = np.arange(self.n_lo, self.n_hi + 1)
-        self.r = np.exp(self.n * delta)
-        m = self.n[:, None] - self.j[None, :]  # s = ln r_n + ln lam_j = (n - j) delta
-        self._mats = []
-        for nu, mu in ORDERS:
-            if m.min() < -_M_RANGE or m.max() >= _M_RANGE:
-                raise ValueError("offset range too wide for the lattice filter")
-            mat = _phi_table(delta, nu, mu)[m + _M_RANGE] / self.r[:, None]
-            self._mats.append(torch.as_tensor(mat, dtype=torch.float64))
+        m = self.n[:, None] - q * self.j[None, :]  # s = ln r_n + ln lam_j = m * delta / q
+        half = _M_RANGE * q
+        if m.min() < -half or m.max() >= half:
+            raise ValueError("offset range too wide for the lattice filter")
+        self._mats = [
+            torch.as_tensor(_phi_table(delta, nu, mu, q)[m + half] / self.r[:, None])
+            for nu, mu in ORDERS
+        ]
 
     def transform(self, kernel_values: torch.Tensor) -> torch.Tensor:
-        """(..., J, 3) kernel on ``self.lam`` -> (..., N, 3) transforms on ``self.r``."""
-        cols = [
-            torch.einsum("nj,...j->...n", mat.to(kernel_values.real.dtype).to(kernel_values),
-                         kernel_values[..., k])
-            for k, mat in enumerate(self._mats)
-        ]
+        """(J, 3) complex kernel on ``self.lam`` -> (N, 3) complex transforms on ``self.r``."""
+        cols = []
+        for k, mat in enumerate(self._mats):
+            kv = kernel_values[:, k]
+            cols.append(torch.complex(mat @ kv.real, mat @ kv.imag))
         return torch.stack(cols, -1)
