@@ -1,0 +1,105 @@
+"""Random-action throughput of ``AUVTrackingEnv`` against VMAS ``navigation`` (2 agents), on CPU.
+
+Both envs run through TorchRL (``env.rollout(T, break_when_any_done=False)`` with random actions
+from the action spec, auto-resetting finished envs) at the same batch sizes in the same process, so
+TorchRL's own per-step overhead is paid by both. Env-steps/s = B * T / wall time, best of
+``--repeats``, the two envs timed in alternation.
+
+    python benchmarks/bench_env.py                 # B in {1, 64, 1024, 4096}, 1 thread
+    python benchmarks/bench_env.py --threads 2 --localizer
+
+``--localizer`` adds the ``localizer`` target source (field at 40 seafloor sensors, eq 16 noise,
+grid-match estimator, refreshed every 10 steps); it needs the physics stage (``uwmarl.physics``).
+VMAS is a benchmark-only extra: ``pip install -e '.[bench]'``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import platform
+import time
+
+import torch
+
+
+def _time_once(env, steps: int) -> float:
+    t0 = time.perf_counter()
+    env.rollout(steps, break_when_any_done=False)
+    return time.perf_counter() - t0
+
+
+def _compare(envs: dict, steps: int, repeats: int) -> dict[str, float]:
+    """Best-of-``repeats`` env-steps/s per env, the envs timed in alternation (fair under load)."""
+    for env in envs.values():
+        env.rollout(3, break_when_any_done=False)  # warm-up
+    best = dict.fromkeys(envs, float("inf"))
+    for _ in range(repeats):
+        for name, env in envs.items():
+            best[name] = min(best[name], _time_once(env, steps))
+    return {name: envs[name].batch_size[0] * steps / t for name, t in best.items()}
+
+
+def _steps_for(b: int) -> int:
+    return {1: 300, 64: 200, 1024: 60, 4096: 20}.get(b, 50)
+
+
+def make_uwmarl(b: int, source: str = "truth"):
+    from uwmarl.envs import AUVTrackingEnv, EnvConfig
+    from uwmarl.envs.config import SourceConfig, TargetConfig
+
+    cfg = EnvConfig(
+        n_agents=2,
+        random_start=True,
+        capture_reset=True,
+        target=TargetConfig(motion="random_waypoints"),
+        source=SourceConfig(kind=source),
+    )
+    return AUVTrackingEnv(cfg, num_envs=b, seed=0)
+
+
+def make_vmas(b: int):
+    from torchrl.envs.libs.vmas import VmasEnv
+
+    return VmasEnv(
+        "navigation", num_envs=b, n_agents=2, continuous_actions=True, device="cpu", seed=0
+    )
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--batch", type=int, nargs="+", default=[1, 64, 1024, 4096])
+    p.add_argument("--threads", type=int, default=1, help="torch.set_num_threads (default 1)")
+    p.add_argument("--repeats", type=int, default=5)
+    p.add_argument("--localizer", action="store_true", help="also time the localizer source")
+    p.add_argument("--no-vmas", action="store_true")
+    args = p.parse_args()
+    torch.set_num_threads(args.threads)
+    torch.manual_seed(0)
+    print(
+        f"# {platform.processor() or platform.machine()}, torch {torch.__version__}, "
+        f"threads={torch.get_num_threads()}, CPU"
+    )
+    cols = ["B", "uwmarl steps/s"]
+    if not args.no_vmas:
+        cols += ["VMAS navigation steps/s", "ratio"]
+    if args.localizer:
+        cols += ["uwmarl + localizer steps/s"]
+    print("| " + " | ".join(cols) + " |")
+    print("|" + "---|" * len(cols))
+    for b in args.batch:
+        envs = {"uwmarl": make_uwmarl(b)}
+        if not args.no_vmas:
+            envs["vmas"] = make_vmas(b)
+        if args.localizer:
+            envs["localizer"] = make_uwmarl(b, "localizer")
+        sps = _compare(envs, _steps_for(b), args.repeats)
+        row = [str(b), f"{sps['uwmarl']:,.0f}"]
+        if not args.no_vmas:
+            row += [f"{sps['vmas']:,.0f}", f"{sps['uwmarl'] / sps['vmas']:.2f}x"]
+        if args.localizer:
+            row += [f"{sps['localizer']:,.0f}"]
+        print("| " + " | ".join(row) + " |", flush=True)
+
+
+if __name__ == "__main__":
+    main()

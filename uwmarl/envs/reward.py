@@ -1,0 +1,85 @@
+"""Reward terms of Sec III-B (eqs 21-25). Pure, batched; distances in m.
+
+``paper`` variant, as written:
+
+* eq 21 ``r_A = -500 ceil(l_safe / min l)``: for any ``min l >= l_safe`` the ratio is in (0, 1] and
+  the ceil is 1, so r_A is a constant -500 per step far from everything; inside the safe distance it
+  steps to -1000, -1500, ... .
+* eq 22 ``r_T = 1000 ceil(l_max / l_T)``: a constant +1000 per step far from the target, 2000 inside
+  the target distance, more as l_T -> 0.
+
+Both ceil terms blow up as l -> 0, so the ratio is capped at ``max_ratio``. The ``indicator``
+variant removes the constant offsets: ``r_A = -500 [min l < l_safe]`` and
+``r_T = 1000 [l_T <= l_max]``.
+Eq 23 rewards approach (+2), penalises retreat (-2) and gives 0 when the distance is unchanged (the
+paper leaves that case open). Eq 24 is the shared ``r_C = lambda_2``; eq 25 the weighted sum.
+"""
+
+from __future__ import annotations
+
+import torch
+from torch import Tensor
+
+REWARD_VARIANTS = ("paper", "indicator")
+
+
+def _capped_ceil_ratio(limit_m: float, dist_m: Tensor, max_ratio: float) -> Tensor:
+    """ceil(limit / dist) with the ratio capped at ``max_ratio`` (dist -> 0 stays finite)."""
+    ratio = limit_m / dist_m.clamp_min(limit_m / max_ratio)
+    return torch.ceil(ratio.clamp(max=max_ratio))
+
+
+def collision_reward(
+    min_dist_m: Tensor,
+    safe_distance_m: float,
+    *,
+    scale: float = 500.0,
+    max_ratio: float = 10.0,
+    variant: str = "paper",
+) -> Tensor:
+    """Eq 21. ``min_dist_m`` (...): distance of each AUV to its nearest obstacle / team-mate (m)."""
+    if variant == "indicator":
+        return -scale * (min_dist_m < safe_distance_m).to(min_dist_m.dtype)
+    return -scale * _capped_ceil_ratio(safe_distance_m, min_dist_m, max_ratio)
+
+
+def tracking_reward(
+    target_dist_m: Tensor,
+    target_distance_m: float,
+    *,
+    scale: float = 1000.0,
+    max_ratio: float = 10.0,
+    variant: str = "paper",
+) -> Tensor:
+    """Eq 22. ``target_dist_m`` (...): distance of each AUV to the target (m)."""
+    if variant == "indicator":
+        return scale * (target_dist_m <= target_distance_m).to(target_dist_m.dtype)
+    return scale * _capped_ceil_ratio(target_distance_m, target_dist_m, max_ratio)
+
+
+def exploration_reward(prev_dist_m: Tensor, dist_m: Tensor, *, scale: float = 2.0) -> Tensor:
+    """Eq 23: +scale when the AUV got closer to the target, -scale when it moved away, else 0."""
+    return scale * torch.sign(prev_dist_m - dist_m)
+
+
+def total_reward(
+    r_a: Tensor,
+    r_t: Tensor,
+    r_e: Tensor,
+    r_c: Tensor,
+    *,
+    eps_a: float,
+    eps_t: float,
+    eps_e: float,
+    eps_c: float,
+    team: bool = False,
+) -> Tensor:
+    """Eq 25 per agent. r_a, r_t, r_e: (..., N); r_c = lambda_2 (eq 24): (...,), shared.
+
+    Returns (..., N): ``eps_A r_A + eps_T r_T + eps_E r_E + eps_C r_C``; with ``team`` the per-agent
+    part is replaced by its mean over the agents, so every AUV gets the same reward.
+    """
+    own = eps_a * r_a + eps_t * r_t + eps_e * r_e
+    if team:
+        own = own.mean(-1, keepdim=True).expand_as(own)
+    return own + eps_c * r_c.unsqueeze(-1)
