@@ -314,30 +314,66 @@ class FieldTable:
             self._n_seg = c.shape[0]
             u0.append(u[0])
             scale_a.append(a)
-        # coef[p]: (G * (N-1), 6) real coefficient of t^p, t = u - u_k, for [Re, Im] x [S, C~, T~]
-        stacked = torch.stack(coef, 0)  # (G, N-1, 4, 6)
-        self._coef = [stacked[:, :, p].reshape(-1, 6).contiguous() for p in range(4)]
-        self._u0 = torch.tensor(u0, dtype=torch.float64)
-        self._a = torch.tensor(scale_a, dtype=torch.float64)
+        # coef: (G * (N-1), 24) real; row = segment, columns = 4 powers of t = u - u_k, each
+        # [Re S, Re C~, Re T~, Im S, Im C~, Im T~]; receivers index it through their depth group.
+        self._coef = torch.stack(coef, 0).reshape(-1, 24).contiguous()
+        g = self._rec_group
+        self._seg0 = (g * self._n_seg)[None, :]  # (1, R) first segment of each receiver
+        self._u0 = torch.tensor(u0, dtype=torch.float64)[g][None, :]
+        self._a2 = (torch.tensor(scale_a, dtype=torch.float64) ** 2)[g][None, :]
+        self._rec_xy = (self.rec[:, 0][None, :], self.rec[:, 1][None, :])
+        coplanar = self.rec[:, 2] == self.source_depth
+        self._coplanar = coplanar if bool(coplanar.any()) else None
         self._du = float(np.diff(u[:2])[0])
 
-    def _transforms(self, r: torch.Tensor) -> torch.Tensor:
-        """(..., R) offsets -> (..., R, 6) real [Re S, Re C~, Re T~, Im S, Im C~, Im T~]."""
-        g = self._rec_group  # (R,)
-        u = torch.log(r)
-        u0 = self._u0[g]
-        k = ((u.detach() - u0) / self._du).floor().clamp(0, self._n_seg - 1).long()
-        t = (u - (u0 + k * self._du)).reshape(-1, 1)
-        idx = (g * self._n_seg + k).reshape(-1)
-        val = self._coef[3].index_select(0, idx) * t
-        for p in (2, 1):
-            val = (val + self._coef[p].index_select(0, idx)) * t
-        val = val + self._coef[0].index_select(0, idx)
-        a2 = self._a[g] ** 2
-        q = ((r**2 + a2) / a2).reshape(-1, 1)
-        w3 = q * torch.sqrt(q)  # q^(3/2) for S and C~, q^(5/2) for T~ (see _SPLINE_POW)
-        w = torch.cat([w3, w3, w3 * q, w3, w3, w3 * q], -1)
-        return (val / w).reshape(*r.shape, 6)
+    #: Source-receiver pairs per evaluation chunk: keeps every intermediate in cache.
+    CHUNK_PAIRS = 1 << 15
+
+    def _eval(self, x: torch.Tensor, y: torch.Tensor, px, py, mom) -> torch.Tensor:
+        """Fields for P sources: x, y (P, 1); px, py, mom (P, 1) -> (P, R, 3) complex."""
+        rx, ry = self._rec_xy
+        dx, dy = rx - x, ry - y  # (P, R)
+        r2 = dx * dx + dy * dy + R_EPS**2
+        r_big = float(r2.detach().max())
+        if r_big > self.r_max**2:
+            raise ValueError(
+                f"src_xy: horizontal offset {r_big**0.5:.4g} m exceeds the table's r_max = "
+                f"{self.r_max:.4g} m (build the FieldTable with a larger r_max)"
+            )
+        if self._coplanar is not None and bool(
+            (r2.detach()[:, self._coplanar] < R_EPS**2 + 1e-18).any()
+        ):
+            raise ValueError("src_xy: a source coincides with a receiver (the field is singular)")
+        u = 0.5 * torch.log(r2)
+        k = ((u.detach() - self._u0) / self._du).floor_().clamp_(0, self._n_seg - 1).long()
+        t = (u - (self._u0 + k * self._du)).reshape(-1, 1)
+        c = self._coef.index_select(0, (self._seg0 + k).reshape(-1)).view(-1, 4, 6)
+        val = torch.addcmul(c[:, 2], c[:, 3], t)
+        val = torch.addcmul(c[:, 1], val, t)
+        val = torch.addcmul(c[:, 0], val, t).view(*dx.shape, 6)
+        # undo the (r^2 + a^2)^(p/2) scaling (p = 3 for S and C~, 5 for T~, see _SPLINE_POW)
+        q = (r2 + self._a2) / self._a2
+        w3 = q * torch.sqrt(q)
+        S_re, C_re, T_re, S_im, C_im, T_im = val.unbind(-1)
+        inv3, inv5 = mom / w3, mom / (w3 * q)
+        mxx = dx * dx - dy * dy
+        mxy = 2 * dx * dy
+        ax = mxx * px + mxy * py  # (M p)_x
+        ay = mxy * px - mxx * py  # (M p)_y
+        pd = (px * dx + py * dy) / (2 * math.pi * self.model.sigma_water)
+        c0 = -1.0 / (2 * math.pi)
+        out = torch.stack(
+            [
+                c0 * (S_re * px * inv3 + T_re * ax * inv5),
+                c0 * (S_re * py * inv3 + T_re * ay * inv5),
+                pd * C_re * inv3,
+                c0 * (S_im * px * inv3 + T_im * ax * inv5),
+                c0 * (S_im * py * inv3 + T_im * ay * inv5),
+                pd * C_im * inv3,
+            ],
+            -1,
+        )
+        return torch.complex(out[..., :3], out[..., 3:])
 
     def __call__(self, src_xy, *, moment=1.0, heading=0.0) -> torch.Tensor:
         """Fields of sources at ``(x, y, source_depth)``.
@@ -357,22 +393,17 @@ class FieldTable:
         if not bool(torch.isfinite(xy).all()):
             raise ValueError("src_xy contains NaN or inf")
         batch = xy.shape[:-1]
-        p_hat = _dipole_direction(heading, batch)[..., None, :]
-        mom = _moment(moment, batch)[..., None, None]
-        zs = torch.full((*batch, 1), self.source_depth, dtype=torch.float64)
-        src = torch.cat([xy, zs], -1)
-        d = self.rec - src[..., None, :]
-        r = _offsets(d)
-        r_big = float(r.detach().max()) if r.numel() else 0.0
-        if r_big > self.r_max:
-            raise ValueError(
-                f"src_xy: horizontal offset {r_big:.4g} m exceeds the table's r_max = "
-                f"{self.r_max:.4g} m (build the FieldTable with a larger r_max)"
+        p_hat = _dipole_direction(heading, batch).reshape(-1, 3)
+        mom = _moment(moment, batch).reshape(-1, 1)
+        flat = xy.reshape(-1, 2)
+        n_rec = self.rec.shape[0]
+        step = max(1, self.CHUNK_PAIRS // n_rec)
+        parts = [
+            self._eval(
+                flat[i : i + step, :1], flat[i : i + step, 1:], p_hat[i : i + step, :1],
+                p_hat[i : i + step, 1:2], mom[i : i + step],
             )
-        if bool((torch.linalg.vector_norm(d.detach(), dim=-1) < 1e-9).any()):
-            raise ValueError("src_xy: a source coincides with a receiver (the field is singular)")
-        ints = self._transforms(r)
-        sig = self.model.sigma_water
-        re = _assemble_real(ints[..., :3], d, p_hat, sig)
-        im = _assemble_real(ints[..., 3:], d, p_hat, sig)
-        return torch.complex(mom * re, mom * im)
+            for i in range(0, flat.shape[0], step)
+        ]
+        out = torch.cat(parts, 0) if parts else torch.empty(0, n_rec, 3, dtype=torch.complex128)
+        return out.reshape(*batch, n_rec, 3)
