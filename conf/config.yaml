@@ -4,6 +4,7 @@ defaults:
   - data: survey4km
   - field: default
   - localizer: cnn
+  - env: paper
   - profile: default
   - _self_
 

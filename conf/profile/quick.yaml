@@ -10,3 +10,5 @@ localizer:
   epochs: 2
   n_inversion: 20
   n_crlb: 100
+env:
+  max_steps: 100

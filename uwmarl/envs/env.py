@@ -233,6 +233,7 @@ class AUVTrackingEnv(EnvBase):
                 conductivity_s_per_m=ph.conductivity_s_per_m,
                 moment_am=ph.moment_am,
                 heading_rad=ph.heading_rad,
+                r_max_m=1.5 * self.diagonal,
             )
         if noise_fn is None:
             noise_fn = eq16_noise_fn(loc.noise_floor_v_per_m)

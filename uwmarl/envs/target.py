@@ -396,8 +396,12 @@ def hed_field_fn(
     conductivity_s_per_m: list[float],
     moment_am: float,
     heading_rad: float,
+    r_max_m: float,
 ) -> FieldFn:
-    """The fast tabulated HED field of the physics stage at fixed sensors (imported lazily)."""
+    """The fast tabulated HED field of the physics stage at fixed sensors (imported lazily).
+
+    ``r_max_m`` is the largest source-sensor offset to tabulate (the site diagonal suffices).
+    """
     from uwmarl.physics import FieldTable  # the physics stage; heavy, so only when used
 
     table = FieldTable(
@@ -406,6 +410,7 @@ def hed_field_fn(
         freq=freq_hz,
         depth=list(depth_m),
         conductivity=list(conductivity_s_per_m),
+        r_max=r_max_m,
     )
 
     def field(src_xy: Tensor) -> Tensor:

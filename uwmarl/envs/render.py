@@ -1,0 +1,154 @@
+"""Pictures of the tracking site and of episodes (matplotlib, no display needed).
+
+* :func:`draw_site` draws one frame on an ``Axes``: site, obstacles (with the safe distance), each
+  AUV with its sonar detection range and acoustic link range, the links that are up, the target with
+  its capture distance, the broadcast estimate, and the trajectories so far.
+* :func:`episode_from_rollout` pulls one env's trajectory out of a rollout tensordict.
+* :func:`render_episode` writes an episode as a PNG (last frame), a GIF (every ``every`` steps)
+  and/or a TensorBoard figure (``writer.add_figure``).
+
+Typical use::
+
+    rollout = env.rollout(300, policy)
+    render_episode(rollout, env.scene(), png="episode.png", gif="episode.gif", writer=tb_writer)
+"""
+
+from __future__ import annotations
+
+import io
+import math
+from pathlib import Path
+
+import numpy as np
+import torch
+from matplotlib.figure import Figure
+from matplotlib.patches import Circle
+
+_COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:purple", "tab:brown", "tab:pink",
+            "tab:olive", "tab:cyan")  # fmt: skip
+
+
+def episode_from_rollout(rollout, env_index: int = 0) -> dict[str, np.ndarray]:
+    """One env's episode from ``env.rollout(...)`` output (batch dims (B, T) or (T,)).
+
+    Returns numpy arrays: ``pose`` (T+1, N, 3), ``target`` (T+1, 2), ``estimate`` (T+1, 2),
+    ``dist_target`` (T+1, N), ``lambda2`` (T+1,). The episode stops at the first done step.
+    """
+    td = rollout if rollout.batch_dims == 1 else rollout[env_index]
+
+    def both(key):
+        first = td.get(key)[:1]
+        nxt = td.get(("next", *key))
+        return torch.cat([first, nxt], 0).detach().cpu().numpy()
+
+    done = td.get(("next", "done")).reshape(-1).cpu().numpy()
+    end = int(np.argmax(done)) + 1 if done.any() else len(done)
+    out = {
+        "pose": both(("agents", "info", "pose")),
+        "target": both(("info", "target_position")),
+        "estimate": both(("info", "target_estimate")),
+        "dist_target": both(("agents", "info", "dist_target"))[..., 0],
+        "lambda2": both(("info", "lambda2"))[..., 0],
+    }
+    return {k: v[: end + 1] for k, v in out.items()}
+
+
+def draw_site(ax, scene: dict, episode: dict[str, np.ndarray], t: int | None = None) -> None:
+    """Draw the site and the episode up to step ``t`` (default: the last) on ``ax``."""
+    t = len(episode["target"]) - 1 if t is None else t
+    x0, x1, y0, y1 = scene["site_m"]
+    ax.set_xlim(x0, x1)
+    ax.set_ylim(y0, y1)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    r_obs = scene["obstacle_radius_m"]
+    for cx, cy in scene["obstacles_m"]:
+        ax.add_patch(Circle((cx, cy), r_obs, color="0.35"))
+        ax.add_patch(
+            Circle((cx, cy), r_obs + scene["safe_distance_m"], fill=False, ls=":", ec="0.5")
+        )
+
+    pose = episode["pose"]
+    xy = pose[t, :, :2]
+    n = pose.shape[1]
+    for i in range(n):
+        j = i + 1
+        while j < n:
+            if math.dist(xy[i], xy[j]) <= scene["link_range_m"]:
+                ax.plot(*zip(xy[i], xy[j], strict=True), color="tab:green", lw=1, alpha=0.7)
+            j += 1
+    for i in range(n):
+        c = _COLOURS[i % len(_COLOURS)]
+        ax.plot(pose[: t + 1, i, 0], pose[: t + 1, i, 1], color=c, lw=1)
+        ax.add_patch(Circle(xy[i], scene["detection_range_m"], fill=False, ec=c, ls="--", lw=0.8))
+        ax.add_patch(Circle(xy[i], scene["link_range_m"], fill=False, ec=c, ls=":", lw=0.5))
+        th = pose[t, i, 2]
+        ax.arrow(xy[i, 0], xy[i, 1], 1.2 * math.cos(th), 1.2 * math.sin(th), color=c,
+                 head_width=0.6, length_includes_head=True)  # fmt: skip
+    tgt = episode["target"]
+    ax.plot(tgt[: t + 1, 0], tgt[: t + 1, 1], color="tab:red", lw=1, ls="-.")
+    ax.plot(*tgt[t], marker="*", color="tab:red", ms=12, ls="none", label="target")
+    ax.add_patch(Circle(tgt[t], scene["target_distance_m"], fill=False, ec="tab:red", lw=0.8))
+    ax.plot(*episode["estimate"][t], marker="x", color="k", ms=7, ls="none", label="estimate")
+    d = episode["dist_target"][t].min()
+    ax.set_title(
+        f"step {t}   min distance to target {d:.1f} m   lambda2 {episode['lambda2'][t]:.0f}"
+    )
+    ax.legend(loc="upper right", fontsize=7)
+
+
+def episode_figure(scene: dict, episode: dict[str, np.ndarray], t: int | None = None) -> Figure:
+    """A new ``Figure`` with :func:`draw_site` of step ``t``."""
+    fig = Figure(figsize=(6, 6), dpi=100)
+    draw_site(fig.add_subplot(1, 1, 1), scene, episode, t)
+    fig.tight_layout()
+    return fig
+
+
+def _png_bytes(fig: Figure) -> bytes:
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png")
+    return buf.getvalue()
+
+
+def render_episode(
+    rollout,
+    scene: dict,
+    *,
+    env_index: int = 0,
+    png: str | Path | None = None,
+    gif: str | Path | None = None,
+    writer=None,
+    tag: str = "eval/episode",
+    global_step: int = 0,
+    every: int = 5,
+    fps: int = 10,
+) -> Figure:
+    """Write one env's episode as a PNG, a GIF and/or a TensorBoard figure; return the last frame.
+
+    ``writer`` is anything with ``add_figure(tag, figure, global_step)``, e.g. a
+    ``torch.utils.tensorboard.SummaryWriter``.
+    """
+    from PIL import Image
+
+    from uwmarl.utils import atomic_write_bytes
+
+    episode = episode_from_rollout(rollout, env_index)
+    last = episode_figure(scene, episode)
+    if png is not None:
+        atomic_write_bytes(png, _png_bytes(last))
+    if gif is not None:
+        steps = list(range(0, len(episode["target"]), max(1, every)))
+        if steps[-1] != len(episode["target"]) - 1:
+            steps.append(len(episode["target"]) - 1)
+        frames = [
+            Image.open(io.BytesIO(_png_bytes(episode_figure(scene, episode, t)))) for t in steps
+        ]
+        buf = io.BytesIO()
+        frames[0].save(buf, format="GIF", save_all=True, append_images=frames[1:],
+                       duration=int(1000 / fps), loop=0)  # fmt: skip
+        atomic_write_bytes(gif, buf.getvalue())
+    if writer is not None:
+        writer.add_figure(tag, last, global_step=global_step)
+    return last
