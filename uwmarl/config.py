@@ -1,8 +1,8 @@
 """Typed config schemas, registered in Hydra's ConfigStore.
 
 Values live in ``conf/<group>/*.yaml``; their types live here. Each group YAML starts with
-``defaults: [<group>_schema, _self_]`` so Hydra validates it against the dataclass. Entry points call
-:func:`to_object` once and pass plain arguments below; nothing under ``uwmarl`` reads ``cfg``.
+``defaults: [<group>_schema, _self_]`` so Hydra validates it against the dataclass. Entry points
+call :func:`to_object` once and pass plain arguments below; nothing under ``uwmarl`` reads ``cfg``.
 
 Each stage keeps its schema next to its code (``uwmarl/<stage>/config.py``) and registers it with
 :func:`register` at import; :func:`register_all` imports them so one call sets up the store.
@@ -38,6 +38,34 @@ class PhysicsConfig:
     """Dipole heading in rad, 0 = x-directed."""
     source_depth_m: float = 5.0
     """Target (dipole) depth below the sea surface in m."""
+
+    def field_kwargs(self) -> dict:
+        """Validated keyword arguments for :func:`uwmarl.physics.hed_field` / ``FieldTable``.
+
+        Raises ConfigError naming the ``physics.*`` key.
+        """
+        from uwmarl.physics import layer_model
+        from uwmarl.utils.errors import ConfigError
+
+        names = {"freq": "physics.freq_hz", "depth": "physics.depth_m",
+                 "conductivity": "physics.conductivity_s_per_m"}
+        try:
+            model = layer_model(self.freq_hz, self.depth_m, self.conductivity_s_per_m)
+        except ValueError as exc:
+            msg = str(exc)
+            for arg, key in names.items():
+                if msg.startswith(arg):
+                    msg = key + msg[len(arg):]
+                    break
+            raise ConfigError(msg) from None
+        if len(model.depth) < 2:
+            raise ConfigError("physics.depth_m needs the sea surface and the seafloor")
+        if not model.water_top <= self.source_depth_m <= model.water_bottom:
+            raise ConfigError(
+                f"physics.source_depth_m = {self.source_depth_m} lies outside the water column "
+                f"[{model.water_top}, {model.water_bottom}] m"
+            )
+        return {"freq": model.freq, "depth": model.depth, "conductivity": model.conductivity}
 
 
 @dataclass
