@@ -1,0 +1,41 @@
+"""Every option of every config group composes with the root config and converts to its schema."""
+
+from pathlib import Path
+
+import pytest
+from hydra import compose, initialize_config_dir
+from omegaconf import OmegaConf
+
+from uwmarl.config import register_all
+
+CONF = Path(__file__).resolve().parents[1] / "conf"
+GROUPS = sorted(p.name for p in CONF.iterdir() if p.is_dir() and p.name != "experiment")
+OPTIONS = [(g, f.stem) for g in GROUPS for f in sorted((CONF / g).glob("*.yaml"))]
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _store():
+    register_all()
+
+
+@pytest.mark.parametrize("group, option", OPTIONS, ids=[f"{g}={o}" for g, o in OPTIONS])
+def test_group_option_composes(group, option):
+    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
+        cfg = compose(config_name="config", overrides=[f"{group}={option}"])
+    for key in cfg:
+        node = cfg[key]
+        if OmegaConf.is_config(node) and OmegaConf.get_type(node) not in (dict, None):
+            OmegaConf.to_object(node)  # the typed schema accepts the values
+
+
+@pytest.mark.parametrize("exp", sorted(p.stem for p in (CONF / "experiment").glob("*.yaml"))
+                         if (CONF / "experiment").is_dir() else [])
+def test_experiment_composes(exp):
+    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
+        compose(config_name="config", overrides=[f"+experiment={exp}"])
+
+
+def test_quick_profile_composes():
+    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
+        cfg = compose(config_name="config", overrides=["profile=quick"])
+    assert cfg.field.n_sources < 401
