@@ -9,14 +9,17 @@ from uwmarl.utils.errors import ConfigError
 
 
 @pytest.mark.parametrize("name", sorted(MODELS))
+@pytest.mark.parametrize("head", ["dense", "separable"])
 @pytest.mark.parametrize("shape", [(9, 1, 40), (7, 2, 16), (9, 4, 8)])
-def test_logits_shape_and_gradients(name, shape):
+def test_logits_shape_and_gradients(name, head, shape):
     torch.manual_seed(0)
-    cfg = LocalizerConfig(name=name, channels=[8, 8, 8, 8, 8], hidden=[16], rnn_hidden=16)
-    model = build_model(name, input_shape=shape, n_classes=37, **model_kwargs(name, cfg))
+    cfg = LocalizerConfig(name=name, channels=[8, 8, 8, 8, 8], hidden=[16], rnn_hidden=16,
+                          head=head)
+    model = build_model(name, input_shape=shape, n_classes=35, grid_shape=(5, 7),
+                        **model_kwargs(name, cfg))
     x = torch.randn(5, *shape)
     out = model(x)
-    assert out.shape == (5, 37) and out.dtype == torch.float32
+    assert out.shape == (5, 35) and out.dtype == torch.float32
     out.logsumexp(-1).sum().backward()
     grads = [p.grad for p in model.parameters()]
     assert all(g is not None and torch.isfinite(g).all() for g in grads)
@@ -33,6 +36,17 @@ def test_input_norm_is_fitted_and_saved(name):
     torch.testing.assert_close(z.mean(dim=(0, 2, 3)), torch.zeros(3), atol=1e-4, rtol=0)
     torch.testing.assert_close(z.std(dim=(0, 2, 3)), torch.ones(3), atol=1e-3, rtol=0)
     assert "norm.mean" in model.state_dict() and "norm.std" in model.state_dict()
+
+
+def test_separable_head_factorises_the_softmax():
+    from uwmarl.localization.models import SeparableLogits
+
+    head = SeparableLogits(4, (3, 5))  # ny = 3, nx = 5
+    z = head(torch.randn(2, 4))
+    q = torch.softmax(z, -1).view(2, 3, 5)
+    torch.testing.assert_close(q, q.sum(2, keepdim=True) * q.sum(1, keepdim=True))
+    ab = head.linear(torch.zeros(1, 4))[0]  # class iy * nx + ix gets a[ix] + b[iy]
+    torch.testing.assert_close(head(torch.zeros(1, 4))[0, 2 * 5 + 1], ab[1] + ab[5 + 2])
 
 
 def test_unknown_model_and_activation():

@@ -56,6 +56,10 @@ def task(cfg: DictConfig) -> None:
     from uwmarl.localization.pipeline import DataPlan
 
     loc = to_object(cfg.localizer)
+    if loc.num_threads > 0:
+        import torch
+
+        torch.set_num_threads(loc.num_threads)
     if loc.mode == "figures":
         from uwmarl.localization.figures import plot_runs
 

@@ -28,6 +28,9 @@ class LocalizerConfig:
     """CNN: 2x2 max pooling after this layer (clipped like the kernels)."""
     hidden: list[int] = field(default_factory=lambda: [256])
     """Fully connected hidden widths before the softmax layer (Table I: 256)."""
+    head: str = "dense"
+    """Softmax layer: ``dense`` (one linear output per cell, the paper) or ``separable``
+    (logit of cell (ix, iy) = a[ix] + b[iy]; see ``models.SeparableLogits``)."""
     activation: str = "dsoft"
     """Hidden activation: ``dsoft`` (eq 30), ``relu``, ``tanh``, ``sigmoid``, ``softsign``."""
     rnn_hidden: int = 256
@@ -49,6 +52,9 @@ class LocalizerConfig:
     """Test samples also located by gradient inversion (eqs 15, 17); 0 = skip it."""
     n_crlb: int = 2000
     """Test positions at which the Cramer-Rao bound is evaluated; 0 = skip it."""
+    num_threads: int = 0
+    """CPU threads for torch (0 = torch's default). 1 is fastest when other jobs share the cores:
+    intra-op threads that wait on each other for a busy core slow training down many times."""
     mode: str = "train"
     """``train``, ``eval`` (needs ``checkpoint``) or ``figures`` (needs ``runs``)."""
     checkpoint: str | None = None

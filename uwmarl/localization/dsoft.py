@@ -1,8 +1,8 @@
 """DSoft activation (eq 30) with the analytic derivative of eqs 31-32.
 
 ``f(x) = x * xi(ln(1 + e^x))`` with the softsign ``xi(u) = u / (1 + |u|)`` (the paper prints
-``x(1+|x|)-1``, i.e. ``x * (1+|x|)^-1``). Unbounded above, bounded below (min ~ -0.14 near
-x = -0.9), non-monotonic and smooth. Since ``ln(1 + e^x) > 0`` the softsign needs no ``|.|`` here.
+``x(1+|x|)-1``, i.e. ``x * (1+|x|)^-1``). Unbounded above, bounded below (min -0.253 at
+x = -1.37), non-monotonic and smooth. Since ``ln(1 + e^x) > 0`` the softsign needs no ``|.|`` here.
 """
 
 from __future__ import annotations

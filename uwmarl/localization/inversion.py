@@ -96,9 +96,9 @@ def invert(
     w: torch.Tensor,
     *,
     site_m: tuple[float, float, float, float],
-    n_grid: int = 20,
-    n_starts: int = 3,
-    iters: int = 30,
+    n_grid: int = 40,
+    n_starts: int = 8,
+    iters: int = 40,
     chunk: int = 64,
 ) -> tuple[torch.Tensor, torch.Tensor]:
     """Minimise eq 15 ``phi = ||W (d - F(x, y))||^2`` over the target position.

@@ -53,13 +53,53 @@ class InputNorm(nn.Module):
         return (x - self.mean) / self.std
 
 
-def _mlp(n_in: int, hidden: list[int], n_out: int, act: str) -> nn.Sequential:
-    """Fully connected layers (eqs 26-27) ending in the softmax layer's logits (eq 28)."""
+class SeparableLogits(nn.Module):
+    """Cell logits ``z[iy * nx + ix] = a[ix] + b[iy]`` from ``nx + ny`` linear outputs.
+
+    The softmax over all cells (eq 28) then factorises into a softmax over columns times one over
+    rows: far fewer output weights (80 instead of 1600 rows for 40 x 40 cells), and every sample
+    trains the column and row boundaries it lies between.
+    """
+
+    def __init__(self, n_in: int, grid_shape: tuple[int, int]) -> None:
+        super().__init__()
+        self.ny, self.nx = grid_shape
+        self.linear = nn.Linear(n_in, self.nx + self.ny)
+
+    def forward(self, h: torch.Tensor) -> torch.Tensor:
+        ab = self.linear(h)
+        a, b = ab[:, : self.nx], ab[:, self.nx :]
+        return (b[:, :, None] + a[:, None, :]).flatten(1)
+
+
+HEADS = ("dense", "separable")
+
+
+def _mlp(
+    n_in: int,
+    hidden: list[int],
+    n_out: int,
+    act: str,
+    head: str = "dense",
+    grid_shape: tuple[int, int] | None = None,
+) -> nn.Sequential:
+    """Fully connected layers (eqs 26-27) ending in the softmax layer's logits (eq 28).
+
+    ``head="dense"``: one linear output per cell (the paper); ``"separable"``:
+    :class:`SeparableLogits` over the ``grid_shape`` = (ny, nx) cells.
+    """
+    if head not in HEADS:
+        raise ConfigError(f"unknown localizer.head '{head}'; choose from {HEADS}")
     layers: list[nn.Module] = []
     for h in hidden:
         layers += [nn.Linear(n_in, h), activation(act)]
         n_in = h
-    layers.append(nn.Linear(n_in, n_out))
+    if head == "separable":
+        if grid_shape is None or grid_shape[0] * grid_shape[1] != n_out:
+            raise ConfigError("localizer.head=separable needs the label grid's shape")
+        layers.append(SeparableLogits(n_in, grid_shape))
+    else:
+        layers.append(nn.Linear(n_in, n_out))
     return nn.Sequential(*layers)
 
 
@@ -83,6 +123,8 @@ class CNN(nn.Module):
         pool: list[bool],
         hidden: list[int],
         activation: str,
+        head: str = "dense",
+        grid_shape: tuple[int, int] | None = None,
     ) -> None:
         super().__init__()
         if not (len(channels) == len(kernels) == len(pool)) or not channels:
@@ -104,7 +146,7 @@ class CNN(nn.Module):
                 h, w = h // win[0], w // win[1]
             c = c_out
         self.features = nn.Sequential(*layers)
-        self.head = _mlp(c * h * w, hidden, n_classes, activation)
+        self.head = _mlp(c * h * w, hidden, n_classes, activation, head, grid_shape)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         return self.head(self.features(self.norm(x)).flatten(1))
@@ -130,12 +172,14 @@ class Elman(nn.Module):
         rnn_layers: int,
         hidden: list[int],
         activation: str,
+        head: str = "dense",
+        grid_shape: tuple[int, int] | None = None,
     ) -> None:
         super().__init__()
         c, h, _ = input_shape
         self.norm = InputNorm(c)
         self.rnn = nn.RNN(c * h, rnn_hidden, num_layers=rnn_layers, batch_first=True)
-        self.head = _mlp(rnn_hidden, hidden, n_classes, activation)
+        self.head = _mlp(rnn_hidden, hidden, n_classes, activation, head, grid_shape)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         x = self.norm(x)
@@ -154,11 +198,13 @@ class BP(nn.Module):
         *,
         hidden: list[int],
         activation: str,
+        head: str = "dense",
+        grid_shape: tuple[int, int] | None = None,
     ) -> None:
         super().__init__()
         c, h, w = input_shape
         self.norm = InputNorm(c)
-        self.net = _mlp(c * h * w, hidden, n_classes, activation)
+        self.net = _mlp(c * h * w, hidden, n_classes, activation, head, grid_shape)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         return self.net(self.norm(x).flatten(1))
@@ -173,9 +219,9 @@ class ModelEntry:
 
 
 MODELS: dict[str, ModelEntry] = {
-    "cnn": ModelEntry(CNN, ("channels", "kernels", "pool", "hidden", "activation")),
-    "elman": ModelEntry(Elman, ("rnn_hidden", "rnn_layers", "hidden", "activation")),
-    "bp": ModelEntry(BP, ("hidden", "activation")),
+    "cnn": ModelEntry(CNN, ("channels", "kernels", "pool", "hidden", "activation", "head")),
+    "elman": ModelEntry(Elman, ("rnn_hidden", "rnn_layers", "hidden", "activation", "head")),
+    "bp": ModelEntry(BP, ("hidden", "activation", "head")),
 }
 
 
@@ -192,8 +238,16 @@ def _entry(name: str) -> ModelEntry:
 
 
 def build_model(
-    name: str, *, input_shape: tuple[int, int, int], n_classes: int, **kwargs: object
+    name: str,
+    *,
+    input_shape: tuple[int, int, int],
+    n_classes: int,
+    grid_shape: tuple[int, int] | None = None,
+    **kwargs: object,
 ) -> nn.Module:
-    """Instantiate registered model ``name`` for ``(C, H, W)`` inputs and ``n_classes`` cells."""
+    """Instantiate registered model ``name`` for ``(C, H, W)`` inputs and ``n_classes`` cells
+    (``grid_shape`` = (ny, nx), needed by the separable head). Keys a model does not take are
+    ignored; missing ones take the constructor's default."""
     entry = _entry(name)
-    return entry.cls(tuple(input_shape), n_classes, **{k: kwargs[k] for k in entry.keys})
+    kw = {k: kwargs[k] for k in entry.keys if k in kwargs}
+    return entry.cls(tuple(input_shape), n_classes, grid_shape=grid_shape, **kw)

@@ -134,7 +134,7 @@ def train_run(
     grid = plan.spec.grid()
     torch.manual_seed(seed)
     model = build_model(name, input_shape=plan.input_shape, n_classes=grid.n_classes,
-                        **model_kwargs)
+                        grid_shape=(grid.ny, grid.nx), **model_kwargs)
     t0 = time.perf_counter()
     clean = {s: plan.split(s, progress=progress) for s in ("train", "val", "test")}
     data_s = time.perf_counter() - t0
@@ -209,8 +209,9 @@ def load_checkpoint(path: str | None, plan: DataPlan, *, name: str | None) -> nn
             f"checkpoint {path} was trained on label grid {ckpt['grid']}, the data config gives "
             f"{plan.spec.grid().as_dict()} (data.site_m / data.cell_m)"
         )
+    grid = plan.spec.grid()
     model = build_model(ckpt["model"], input_shape=tuple(ckpt["input_shape"]),
-                        n_classes=plan.spec.grid().n_classes, **ckpt["kwargs"])
+                        n_classes=grid.n_classes, grid_shape=(grid.ny, grid.nx), **ckpt["kwargs"])
     model.load_state_dict(ckpt["state_dict"])
     model.eval()
     model.checkpoint_name = ckpt["model"]  # for the metrics

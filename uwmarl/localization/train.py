@@ -9,6 +9,7 @@ accuracy improves) atomically with checksums.
 from __future__ import annotations
 
 import math
+import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -86,8 +87,9 @@ def train(
         perm = torch.randperm(n, generator=shuffle)
         loss_sum, correct = 0.0, 0
         lr_now = opt.param_groups[0]["lr"]
+        # per-step bar on a terminal only; logs get the one-line epoch summary below
         bar = tqdm(perm.split(batch_size), desc=f"epoch {epoch}/{epochs}", leave=False,
-                   disable=not progress)
+                   disable=not (progress and sys.stderr.isatty()))
         for idx in bar:
             xb, yb = x[idx], train_labels[idx]
             logits = model(xb)

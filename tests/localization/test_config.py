@@ -1,0 +1,84 @@
+"""Every localizer / data / experiment option composes, validates and converts to its schema."""
+
+from pathlib import Path
+
+import pytest
+from hydra import compose, initialize_config_dir
+
+from uwmarl.cli._hydra import CONF_DIR
+from uwmarl.config import register_all, to_object
+from uwmarl.localization.config import LocalizerConfig
+from uwmarl.localization.models import MODELS
+from uwmarl.localization.pipeline import DataPlan
+from uwmarl.utils.errors import ConfigError
+
+CONF = Path(CONF_DIR)
+
+
+def _compose(overrides, hydra=False):
+    register_all()
+    with initialize_config_dir(config_dir=CONF_DIR, version_base="1.3"):
+        return compose("config", overrides=overrides, return_hydra_config=hydra)
+
+
+@pytest.mark.parametrize("name", sorted(p.stem for p in (CONF / "localizer").glob("*.yaml")))
+def test_every_localizer_composes_and_is_registered(name):
+    cfg = _compose([f"localizer={name}"])
+    loc = to_object(cfg.localizer)
+    assert isinstance(loc, LocalizerConfig) and loc.name == name and loc.name in MODELS
+    assert loc.lr == 3e-4 and loc.adam_eps == 1e-8  # Table I
+
+
+@pytest.mark.parametrize("name", sorted(p.stem for p in (CONF / "data").glob("*.yaml")))
+@pytest.mark.parametrize("profile", ["default", "quick"])
+def test_every_data_profile_gives_a_valid_plan(name, profile):
+    physics = "shallow20m" if "tracking" in name else "sea50m"
+    cfg = _compose([f"data={name}", f"physics={physics}", f"profile={profile}"])
+    plan = DataPlan.from_config(to_object(cfg.data), to_object(cfg.physics))
+    assert plan.spec.grid().n_classes >= 1600
+    if profile == "quick":
+        assert plan.n_train <= 5000 and cfg.localizer.epochs <= 5
+
+
+def test_sites_of_the_paper():
+    cfg = _compose([])
+    plan = DataPlan.from_config(to_object(cfg.data), to_object(cfg.physics))
+    assert plan.spec.site_m == (-2000.0, 2000.0, -2000.0, 2000.0) and plan.spec.cell_m == 100
+    assert plan.noise_eta == 0.1 and plan.input_shape == (9, 1, 40)
+    cfg = _compose(["+experiment=tracking50m"])
+    plan = DataPlan.from_config(to_object(cfg.data), to_object(cfg.physics))
+    assert plan.spec.site_m == (-25.0, 25.0, -25.0, 25.0) and plan.spec.cell_m <= 1.0
+    assert plan.spec.seafloor_m == 20.0
+
+
+@pytest.mark.parametrize("name", sorted(p.stem for p in (CONF / "experiment").glob("*.yaml")))
+def test_every_experiment_composes_with_its_sweep(name):
+    cfg = _compose([f"+experiment={name}"], hydra=True)
+    DataPlan.from_config(to_object(cfg.data), to_object(cfg.physics))
+    to_object(cfg.localizer)
+    params = cfg.hydra.sweeper.get("params")
+    if name != "tracking50m":
+        assert params, f"experiment {name} defines no sweep"
+        for key, values in params.items():  # every swept value composes too
+            for v in str(values).split(","):
+                sub = _compose([f"+experiment={name}", f"{key}={v}"])
+                DataPlan.from_config(to_object(sub.data), to_object(sub.physics))
+
+
+@pytest.mark.parametrize(
+    ("override", "match"),
+    [
+        ("data.cell_m=0", "data.cell_m must be > 0"),
+        ("data.cell_m=-100", "data.cell_m must be > 0"),
+        ("data.cell_m=300", "does not tile"),
+        ("data.noise_eta=-0.1", "data.noise_eta"),
+        ("data.sampling=grid", "data.sampling"),
+        ("data.representation=raw", "data.representation"),
+        ("physics.source_depth_m=80", "physics.source_depth_m"),
+    ],
+)
+def test_bad_data_values_are_one_line_errors(override, match):
+    cfg = _compose([override])
+    with pytest.raises(ConfigError, match=match) as e:
+        DataPlan.from_config(to_object(cfg.data), to_object(cfg.physics))
+    assert "\n" not in str(e.value)
