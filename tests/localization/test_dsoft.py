@@ -29,10 +29,10 @@ def test_shape_of_the_function():
     x = torch.linspace(-40, 40, 80001, dtype=torch.float64)
     f = dsoft(x)
     assert dsoft(torch.zeros(1)).item() == 0.0
-    # bounded below, non-monotonic (minimum inside (-2, 0)), unbounded above (f ~ x - 1)
+    # bounded below, non-monotonic (minimum inside (-2, 0)), unbounded above (f ~ x^2 / (1 + x))
     assert -0.26 < f.min().item() < -0.25  # min -0.2529 at x = -1.370
     assert -2 < x[f.argmin()].item() < 0
-    torch.testing.assert_close(f[-1], x[-1] - 1.0, rtol=0, atol=1e-3)
+    torch.testing.assert_close(f[-1], x[-1] ** 2 / (1 + x[-1]), rtol=1e-12, atol=0)  # sp(x) ~ x
     # softsign of softplus: f(x)/x in (0, 1)
     r = f[x != 0] / x[x != 0]
     assert (r > 0).all() and (r < 1).all()
