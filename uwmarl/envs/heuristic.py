@@ -6,7 +6,8 @@ evaluation baseline. For each AUV, in its body frame:
 * attraction towards the broadcast target estimate;
 * repulsion (plus a tangential slide) from each *detected* obstacle whose surface is closer than
   ``avoid_m``, and from the site walls;
-* repulsion from team-mates closer than ``spacing_m``, so the team spreads around the target.
+* repulsion from team-mates closer than ``spacing_m``, so the team spreads around the target, and
+  braking behind a close team-mate.
 
 The desired direction gives a heading error ``e``; the yaw moment is ``k_yaw e - k_rate r`` and the
 surge force tracks ``v_des = k_speed (d - standoff)`` scaled by ``max(cos e, 0)``, both clipped to
@@ -72,12 +73,17 @@ class HeuristicTracker:
             side = torch.sign((tang * desired.unsqueeze(-2)).sum(-1, keepdim=True))
             side = torch.where(side == 0, torch.ones_like(side), side)
             desired = desired + (w.unsqueeze(-1) * (away + side * tang)).sum(-2)
+        brake = torch.ones_like(dist_t)
         if self.n > 1:
             mates = obs[..., self.layout["teammates"]].reshape(*obs.shape[:-1], self.n - 1, 3)
             rel_m = mates[..., :2] * h
             d_m = rel_m.norm(dim=-1, keepdim=True).clamp_min(1e-6)
-            w = ((self.spacing - d_m) / self.spacing).clamp(0.0, 1.0) * 2.0
+            w = ((self.spacing - d_m) / self.spacing).clamp(0.0, 1.0) * 4.0
             desired = desired - (w * rel_m / d_m).sum(-2)
+            # slow down behind a close team-mate (ahead = positive body x)
+            ahead = (rel_m[..., 0] > 0) & (d_m[..., 0] < self.spacing)
+            gap = torch.where(ahead, d_m[..., 0], torch.full_like(d_m[..., 0], self.spacing))
+            brake = ((gap.amin(-1) - 1.2) / (self.spacing - 1.2)).clamp(0.0, 1.0)
 
         # walls: push inwards (earth frame), then rotate into the body frame
         xy = own[..., :2] * h + self.site_centre
@@ -89,7 +95,7 @@ class HeuristicTracker:
 
         err = torch.atan2(desired[..., 1], desired[..., 0])
         v_des = (self.k_speed * (dist_t - self.standoff)).clamp(0.0, self.vmax)
-        v_des = v_des * torch.cos(err).clamp_min(0.0)
+        v_des = v_des * torch.cos(err).clamp_min(0.0) * brake
         surge = (self.k_surge * (v_des - u)).clamp(-1.0, 1.0)
         yaw = (self.k_yaw * err - self.k_rate * r).clamp(-1.0, 1.0)
         return torch.stack([surge, yaw], -1)

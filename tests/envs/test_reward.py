@@ -1,0 +1,85 @@
+"""Reward (eqs 21-25): each term on constructed geometries, in isolation and through the env."""
+
+from __future__ import annotations
+
+import pytest
+import torch
+
+from tests.envs.conftest import make
+from uwmarl.envs import reward
+from uwmarl.envs.config import RewardConfig, TargetConfig
+
+T = torch.tensor
+
+
+def test_collision_reward_eq21_ceil_offsets_and_cap():
+    r = reward.collision_reward(T([10.0, 1.5, 1.4, 0.75, 0.5, 0.0]), 1.5)
+    # far away: ceil(1.5 / 10) = 1 -> the constant -500 offset; inside: -1000, ...
+    assert r.tolist() == [-500.0, -500.0, -1000.0, -1000.0, -1500.0, -5000.0]
+    capped = reward.collision_reward(T([1e-9]), 1.5, max_ratio=4.0)
+    assert capped.item() == -2000.0
+
+
+def test_tracking_reward_eq22():
+    r = reward.tracking_reward(T([50.0, 2.5, 2.0, 1.0, 0.0]), 2.5)
+    assert r.tolist() == [1000.0, 1000.0, 2000.0, 3000.0, 10000.0]
+
+
+def test_indicator_variant_has_no_offsets():
+    ra = reward.collision_reward(T([10.0, 1.5, 1.0]), 1.5, variant="indicator")
+    rt = reward.tracking_reward(T([10.0, 2.5, 1.0]), 2.5, variant="indicator")
+    assert ra.tolist() == [0.0, 0.0, -500.0]
+    assert rt.tolist() == [0.0, 1000.0, 1000.0]
+
+
+def test_exploration_reward_eq23():
+    r = reward.exploration_reward(T([5.0, 5.0, 5.0]), T([4.0, 6.0, 5.0]))
+    assert r.tolist() == [2.0, -2.0, 0.0]
+
+
+def test_total_reward_eq25_weights_and_team_mode():
+    ra, rt, re = T([[-500.0, -1000.0]]), T([[1000.0, 2000.0]]), T([[2.0, -2.0]])
+    lam = T([60.0])
+    w = dict(eps_a=1.0, eps_t=1.0, eps_e=1.0, eps_c=0.01)
+    own = reward.total_reward(ra, rt, re, lam, **w)
+    assert own[0].tolist() == pytest.approx([502.6, 998.6])
+    team = reward.total_reward(ra, rt, re, lam, team=True, **w)
+    assert team[0].tolist() == pytest.approx([750.6, 750.6])
+
+
+def test_env_reward_on_a_constructed_geometry():
+    # static target at the origin; AUV 0 2.0 m from it (inside l_max), AUV 1 at 10 m; the first step
+    # leaves positions unchanged (eq 4 moves with nu_t = 0), so r_E = 0.
+    env = make(
+        num_envs=1,
+        obstacles_m=[[0.0, -12.0]],
+        auv_starts_m=[[-2.0, 0.0], [10.0, 0.0]],
+        target_start_m=[0.0, 0.0],
+        target=TargetConfig(motion="static"),
+    )
+    td = env.reset()
+    td.set(("agents", "action"), torch.zeros(1, 2, 2))
+    out = env.step(td)["next"]
+    lam = out["info", "lambda2"].item()
+    snr = 71.5 - (20 * torch.log10(T(12.0)) + 12 * 4.13384e-3).item() - 40.411 + 10.0
+    assert lam == pytest.approx(2 * snr, abs=0.01)
+    want = [-500 + 2000 + 0 + 0.01 * lam, -500 + 1000 + 0 + 0.01 * lam]
+    assert out["agents", "reward"][0, :, 0].tolist() == pytest.approx(want, abs=1e-3)
+
+
+def test_env_collision_term_counts_team_mates_and_scale():
+    # AUVs 1.0 m apart (inside the 1.5 m safe distance but not touching: 2 x 0.5 m hull radius)
+    env = make(
+        num_envs=1,
+        obstacles_m=[],
+        auv_starts_m=[[0.0, 0.0], [1.2, 0.0]],
+        target_start_m=[20.0, 20.0],
+        target=TargetConfig(motion="static"),
+        reward=RewardConfig(scale=1e-3, eps_c=0.0),
+    )
+    td = env.reset()
+    td.set(("agents", "action"), torch.zeros(1, 2, 2))
+    out = env.step(td)["next"]
+    # ceil(1.5 / 1.2) = 2 -> -1000; far from the target -> +1000; scaled by 1e-3
+    assert out["agents", "reward"][0, :, 0].tolist() == pytest.approx([0.0, 0.0], abs=1e-6)
+    assert not out["done"].any()

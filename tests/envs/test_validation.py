@@ -1,0 +1,91 @@
+"""Bad input gives a one-line ConfigError naming the key; every env config composes and builds."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+
+import pytest
+from hydra import compose, initialize_config_dir
+from omegaconf import OmegaConf
+
+from uwmarl.config import register_all
+from uwmarl.envs import AUVTrackingEnv, EnvConfig, make_env
+from uwmarl.envs.config import AUVConfig, RewardConfig, SourceConfig, TargetConfig
+from uwmarl.utils import ConfigError
+
+CONF = str(Path(__file__).resolve().parents[2] / "conf")
+
+BAD = [
+    (dict(n_agents=0), "env.n_agents must be in 1..8, got 0"),
+    (dict(n_agents=9), "env.n_agents"),
+    (dict(obstacles_m=[[0.0, 10.0], [40.0, 0.0]]), "env.obstacles_m[1]"),
+    (dict(safe_distance_m=-1.0), "env.safe_distance_m must be > 0"),
+    (dict(target_distance_m=0.0), "env.target_distance_m"),
+    (dict(obstacle_radius_m=-0.5), "env.obstacle_radius_m"),
+    (dict(site_m=[10.0, -10.0, -5.0, 5.0]), "env.site_m"),
+    (dict(target=TargetConfig(motion="teleport")), "env.target.motion must be one of"),
+    (dict(target=TargetConfig(speed_mps=3.5)), "env.target.speed_mps"),
+    (dict(source=SourceConfig(kind="oracle")), "env.source.kind must be one of"),
+    (dict(reward=RewardConfig(variant="dense")), "env.reward.variant"),
+    (dict(auv=AUVConfig(integrator="rk4")), "env.auv.integrator"),
+    (dict(auv=AUVConfig(dt_s=0.0)), "env.auv.dt_s"),
+    (dict(auv=AUVConfig(quadratic_damping=[1.0, -1.0, 1.0])), "env.auv.quadratic_damping[1]"),
+    (dict(auv_starts_m=[[-20.0, 10.0], [0.0, 0.0]]), "env.auv_starts_m[0]"),
+    (dict(n_agents=3, auv_starts_m=[[0.0, 0.0], [3.0, 0.0]]), "env.auv_starts_m needs"),
+    (dict(max_steps=0), "env.max_steps"),
+]
+
+
+@pytest.mark.parametrize(("overrides", "message"), BAD, ids=[m for _, m in BAD])
+def test_bad_config_names_the_key(overrides, message):
+    with pytest.raises(ConfigError) as err:
+        AUVTrackingEnv(replace(EnvConfig(), **overrides))
+    text = str(err.value)
+    assert message in text and "\n" not in text
+
+
+def test_bad_batch_size_and_localizer_keys():
+    with pytest.raises(ConfigError, match="env.num_envs"):
+        AUVTrackingEnv(EnvConfig(), num_envs=0)
+    src = SourceConfig(kind="localizer")
+    src.localizer.refresh_every = 0
+    with pytest.raises(ConfigError, match="env.source.localizer.refresh_every"):
+        AUVTrackingEnv(replace(EnvConfig(), source=src))
+    src = SourceConfig(kind="localizer")
+    src.localizer.estimator = "nope"
+    with pytest.raises(ConfigError, match="env.source.localizer.estimator"):
+        AUVTrackingEnv(replace(EnvConfig(), source=src))
+
+
+@pytest.mark.parametrize("name", sorted(p.stem for p in (Path(CONF) / "env").glob("*.yaml")))
+def test_every_env_config_composes_and_builds(name):
+    register_all()
+    with initialize_config_dir(CONF, version_base="1.3"):
+        cfg = compose("config", overrides=[f"env={name}"])
+    env = make_env(cfg, num_envs=2)
+    assert isinstance(env.config, EnvConfig) and env.batch_size == (2,)
+    env.rollout(3)
+
+
+def test_paper_yaml_is_table_one():
+    register_all()
+    with initialize_config_dir(CONF, version_base="1.3"):
+        cfg = compose("config", overrides=["env=paper"])
+    e = OmegaConf.to_object(cfg.env)
+    assert e.n_agents == 2 and e.site_m == [-25.0, 25.0, -25.0, 25.0]
+    assert e.auv_starts_m[:2] == [[-18.0, 20.5], [-18.0, 17.0]] and e.target_start_m == [
+        -14.5,
+        20.5,
+    ]
+    assert e.obstacles_m == [[-20.0, 10.0], [-10.0, -15.0], [0.0, 10.0], [15.0, -15.0]]
+    assert (e.safe_distance_m, e.target_distance_m) == (1.5, 2.5)
+    assert (e.auv.max_speed_mps, e.auv.max_accel_mps2, e.auv.max_yaw_rate_rps) == (3.0, 5.0, 1.6)
+    r = e.reward
+    assert (r.eps_a, r.eps_t, r.eps_e, r.eps_c) == (1.0, 1.0, 1.0, 0.01)
+    assert e == EnvConfig(), "paper.yaml and the dataclass defaults agree"
+
+
+def test_make_env_rejects_wrong_types_in_one_line():
+    with pytest.raises(ConfigError, match="env config is invalid"):
+        make_env(OmegaConf.create({"n_agents": "two"}))
