@@ -26,7 +26,7 @@ def test_every_localizer_composes_and_is_registered(name):
     cfg = _compose([f"localizer={name}"])
     loc = to_object(cfg.localizer)
     assert isinstance(loc, LocalizerConfig) and loc.name == name and loc.name in MODELS
-    assert loc.lr == 3e-4 and loc.adam_eps == 1e-8  # Table I
+    assert loc.adam_eps == 1e-8 and loc.batch_size == 256  # Table I
 
 
 @pytest.mark.parametrize("name", sorted(p.stem for p in (CONF / "data").glob("*.yaml")))

@@ -48,9 +48,9 @@ class LocalizerConfig:
     """``constant`` (the paper) or ``cosine`` (decay to 0 over the run)."""
     weight_decay: float = 0.0
     eval_batch_size: int = 4096
-    n_inversion: int = 200
+    n_inversion: int = 100
     """Test samples also located by gradient inversion (eqs 15, 17); 0 = skip it."""
-    n_crlb: int = 2000
+    n_crlb: int = 1000
     """Test positions at which the Cramer-Rao bound is evaluated; 0 = skip it."""
     num_threads: int = 0
     """CPU threads for torch (0 = torch's default). 1 is fastest when other jobs share the cores:

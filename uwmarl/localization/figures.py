@@ -32,15 +32,24 @@ def _job_key(p: Path) -> tuple[int, str]:
     return (int(head) if head.isdigit() else 1 << 30, str(p))
 
 
-def run_label(run: Path) -> str:
-    """Legend label: the run's Hydra overrides that vary across runs, else the folder name."""
+def _overrides(run: Path) -> list[str]:
     f = run / ".hydra" / "overrides.yaml"
-    if f.is_file():
-        items = [ln.strip()[2:] for ln in f.read_text().splitlines() if ln.strip().startswith("- ")]
-        items = [i for i in items if i.split("=", 1)[0] not in _IGNORED]
-        if items:
-            return ", ".join(items)
-    return run.name
+    if not f.is_file():
+        return []
+    items = [ln.strip()[2:] for ln in f.read_text().splitlines() if ln.strip().startswith("- ")]
+    return [i for i in items
+            if i.split("=", 1)[0] not in _IGNORED and not i.startswith("hydra.")]
+
+
+def run_labels(runs: list[Path]) -> list[str]:
+    """Legend labels: the Hydra overrides in which the runs differ, else the folder names."""
+    over = [_overrides(r) for r in runs]
+    common = set.intersection(*map(set, over)) if over else set()
+    labels = []
+    for run, items in zip(runs, over):
+        own = [i for i in items if i not in common]
+        labels.append(", ".join(own) if own else run.name)
+    return labels
 
 
 def plot_runs(root: str | Path, out_dir: str | Path) -> dict[str, float]:
@@ -53,7 +62,8 @@ def plot_runs(root: str | Path, out_dir: str | Path) -> dict[str, float]:
     runs = find_runs(root)
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    hists = {run_label(r): json.loads((r / "history.json").read_text()) for r in runs}
+    hists = {lab: json.loads((r / "history.json").read_text())
+             for lab, r in zip(run_labels(runs), runs)}
     summary: dict[str, float] = {}
     for kind in ("accuracy", "loss"):
         fig, ax = plt.subplots(figsize=(6.4, 4.2))

@@ -1,0 +1,106 @@
+"""Localizer speed on CPU: each registered network against the gradient inversion, one run.
+
+Workload: the 4 km survey site (one line of 40 seafloor sensors, 100 m cells = 1600 classes,
+10 % eq 16 noise), the models as configured in ``conf/localizer/*.yaml`` (weights untrained: speed
+does not depend on them). Rows:
+
+* each network: median latency of one forward pass at batch 1, throughput at batch 1024;
+* gradient inversion (eqs 15, 17; multi-start Levenberg-Marquardt through the ``FieldTable``):
+  wall time per sample, batched over ``--inv-samples`` samples and one sample at a time;
+* the CNN's speed-up per sample over the inversion (batched inversion vs batch-1024 CNN).
+
+    python benchmarks/bench_localizer.py [--threads 1] [--inv-samples 32] [--out PATH]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import time
+from pathlib import Path
+
+import torch
+from hydra import compose, initialize_config_dir
+
+from uwmarl.cli._hydra import CONF_DIR
+from uwmarl.config import register_all, to_object
+from uwmarl.localization.evaluate import latency
+from uwmarl.localization.inversion import invert, weights
+from uwmarl.localization.models import MODELS, build_model, model_kwargs
+from uwmarl.localization.pipeline import DataPlan, nominal_table
+from uwmarl.physics import data_vector
+
+
+def _plan(overrides: list[str]) -> tuple[DataPlan, object]:
+    register_all()
+    with initialize_config_dir(config_dir=CONF_DIR, version_base="1.3"):
+        cfg = compose("config", overrides=overrides)
+    return DataPlan.from_config(to_object(cfg.data), to_object(cfg.physics)), cfg
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--inv-samples", type=int, default=32)
+    ap.add_argument("--out", default="outputs/bench/localizer.json")
+    args = ap.parse_args()
+    torch.set_num_threads(args.threads)
+    plan, _ = _plan(["data.n_test=1024", "data.cache_dir=null"])
+    test = plan.split("test", progress=False)
+    noisy = plan.noisy(test, "test")
+    x = plan.inputs(noisy)
+    grid = plan.spec.grid()
+    rows: dict[str, float] = {}
+    for name in sorted(MODELS):
+        _, cfg = _plan([f"localizer={name}"])
+        loc = to_object(cfg.localizer)
+        model = build_model(name, input_shape=plan.input_shape, n_classes=grid.n_classes,
+                            grid_shape=(grid.ny, grid.nx), **model_kwargs(name, loc))
+        model.norm.fit(x)
+        rows[f"{name}/latency_b1_ms"] = 1e3 * latency(model, x, batch_size=1, repeats=200)
+        rows[f"{name}/throughput_b1024_per_s"] = 1024 / latency(model, x, batch_size=1024,
+                                                                repeats=10)
+        rows[f"{name}/parameters"] = sum(p.numel() for p in model.parameters())
+    table = nominal_table(plan)
+    n = args.inv_samples
+    d = data_vector(noisy[:n])
+    w = weights(d, rel_err=plan.noise_eta, floor_v_per_m=plan.noise_floor_v_per_m)
+    m, h = test["moment"][:n, None], test["heading"][:n, None]
+    t0 = time.perf_counter()
+    xy, _ = invert(lambda p: table(p, moment=m, heading=h), d, w, site_m=plan.spec.site_m)
+    rows["inversion/time_per_sample_batched_s"] = (time.perf_counter() - t0) / n
+    k = min(n, 4)
+    t0 = time.perf_counter()
+    for i in range(k):
+        invert(lambda p, i=i: table(p, moment=m[i : i + 1], heading=h[i : i + 1]),
+               d[i : i + 1], w[i : i + 1], site_m=plan.spec.site_m)
+    rows["inversion/time_per_sample_b1_s"] = (time.perf_counter() - t0) / k
+    err = (xy - test["xy"][:n]).norm(dim=-1)
+    rows["inversion/err_median_m"] = float(err.median())
+    rows["cnn/speedup_vs_inversion_per_sample"] = (
+        rows["inversion/time_per_sample_batched_s"] * rows["cnn/throughput_b1024_per_s"]
+    )
+    rows["cnn/speedup_b1_vs_inversion_b1"] = (
+        rows["inversion/time_per_sample_b1_s"] / (rows["cnn/latency_b1_ms"] * 1e-3)
+    )
+    machine = f"{platform.processor() or platform.machine()}, torch {torch.__version__}, " \
+              f"{args.threads} thread(s)"
+    print(f"# localizer benchmark ({machine})")
+    print(f"{'model':8s} {'latency b=1 (ms)':>17s} {'throughput b=1024 (/s)':>23s} {'params':>9s}")
+    for name in sorted(MODELS):
+        print(f"{name:8s} {rows[f'{name}/latency_b1_ms']:17.3f} "
+              f"{rows[f'{name}/throughput_b1024_per_s']:23.0f} {rows[f'{name}/parameters']:9d}")
+    print(f"inversion: {rows['inversion/time_per_sample_batched_s'] * 1e3:.1f} ms/sample batched "
+          f"({n} samples), {rows['inversion/time_per_sample_b1_s'] * 1e3:.1f} ms/sample alone; "
+          f"median error {rows['inversion/err_median_m']:.2f} m")
+    print(f"CNN per-sample speed-up over the inversion: "
+          f"{rows['cnn/speedup_vs_inversion_per_sample']:.0f}x (b=1024 vs batched), "
+          f"{rows['cnn/speedup_b1_vs_inversion_b1']:.0f}x (b=1 vs alone)")
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps({"machine": machine, **rows}, indent=2) + "\n")
+
+
+if __name__ == "__main__":
+    main()
