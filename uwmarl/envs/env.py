@@ -397,7 +397,11 @@ class AUVTrackingEnv(EnvBase):
         terminated: torch.Tensor,
         truncated: torch.Tensor,
     ) -> TensorDict:
-        """Observation, state, info and done entries for a (sub-)batch of b envs."""
+        """Observation, state, info and done entries for a (sub-)batch of b envs.
+
+        The simulator state is only ever replaced, never written in place, so its tensors can be
+        handed out without copies.
+        """
         n, k, dev = self.n_agents, self.n_obstacles, self.device
         eta = sim["eta"]
         b = eta.shape[0]
@@ -453,7 +457,7 @@ class AUVTrackingEnv(EnvBase):
                         "min_dist_obstacle": geo["min_obs"].unsqueeze(-1),
                         "min_dist_teammate": geo["min_mate"].unsqueeze(-1),
                         "detections": geo["detected"].sum(-1, keepdim=True),
-                        "pose": eta.clone(),
+                        "pose": eta,
                     },
                     batch_size=(b, n),
                     device=dev,
@@ -468,10 +472,10 @@ class AUVTrackingEnv(EnvBase):
         info = TensorDict._new_unsafe(
             {
                 "lambda2": geo["lambda2"].unsqueeze(-1),
-                "captures": sim["captures"].unsqueeze(-1).clone(),
+                "captures": sim["captures"].unsqueeze(-1),
                 "localization_error": (sim["est"] - sim["tgt_pos"]).norm(dim=-1, keepdim=True),
-                "target_position": sim["tgt_pos"].clone(),
-                "target_estimate": sim["est"].clone(),
+                "target_position": sim["tgt_pos"],
+                "target_estimate": sim["est"],
             },
             batch_size=(b,),
             device=dev,

@@ -27,7 +27,7 @@ def thorp_absorption_db_per_km(f_khz: float | Tensor) -> float | Tensor:
 def transmission_loss_db(range_m: Tensor, f_khz: float) -> Tensor:
     """Eq 7: TL = 20 log10(d) + d a(f) 1e-3 (d in m, so d 1e-3 is km); d clamped to >= 1 m."""
     d = range_m.clamp_min(1.0)
-    return 20.0 * torch.log10(d) + d * (thorp_absorption_db_per_km(f_khz) * 1e-3)
+    return torch.log10(d).mul_(20.0).add_(d, alpha=thorp_absorption_db_per_km(f_khz) * 1e-3)
 
 
 def noise_components_db(f_khz: float, shipping: float, wind_mps: float) -> dict[str, float]:
@@ -59,16 +59,15 @@ def echo_margin_db(
 ) -> Tensor:
     """Eq 6: EM = SL - 2 TL(f, d) + TS - NL + DI - DT (dB); the echo is detected when EM >= 0."""
     tl = transmission_loss_db(range_m, f_khz)
-    return (
-        source_level_db - 2.0 * tl + target_strength_db - noise_db + directivity_db - threshold_db
-    )
+    budget = source_level_db + target_strength_db - noise_db + directivity_db - threshold_db
+    return budget - 2.0 * tl
 
 
 def link_snr_db(
     range_m: Tensor, *, f_khz: float, source_level_db: float, noise_db: float, directivity_db: float
 ) -> Tensor:
     """Eq 12: a_ij = SL - TL - NL + DI (dB), the one-way SNR of the AUV i <-> j link."""
-    return source_level_db - transmission_loss_db(range_m, f_khz) - noise_db + directivity_db
+    return (source_level_db - noise_db + directivity_db) - transmission_loss_db(range_m, f_khz)
 
 
 def range_for_loss_m(tl_db: float, f_khz: float) -> float:

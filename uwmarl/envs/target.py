@@ -59,15 +59,14 @@ def steer(
         rel = pos.unsqueeze(-2) - centres  # (B, K, 2)
         dist = rel.norm(dim=-1, keepdim=True).clamp_min(1e-6)
         away = rel / dist
-        gap = dist - radii.unsqueeze(-1)
-        w = ((avoid_distance_m - gap) / avoid_distance_m).clamp(0.0, 1.0) * 2.0
-        tang = torch.stack([-away[..., 1], away[..., 0]], -1)
-        side = torch.sign((tang * desired.unsqueeze(-2)).sum(-1, keepdim=True))
-        side = torch.where(side == 0, torch.ones_like(side), side)
-        out = out + (w * (away + side * tang)).sum(-2)
-    push_lo = ((avoid_distance_m - (pos - bounds[0])) / avoid_distance_m).clamp(0.0, 1.0)
-    push_hi = ((avoid_distance_m - (bounds[1] - pos)) / avoid_distance_m).clamp(0.0, 1.0)
-    out = out + 2.0 * (push_lo - push_hi)
+        w = (2.0 - (dist - radii.unsqueeze(-1)) * (2.0 / avoid_distance_m)).clamp(0.0, 2.0)
+        tang = torch.stack([-away[..., 1], away[..., 0]], -1)  # away rotated by +90 degrees
+        ahead = (tang * desired.unsqueeze(-2)).sum(-1, keepdim=True) >= 0
+        out = out + (w * (away + torch.where(ahead, tang, -tang))).sum(-2)
+    k = 2.0 / avoid_distance_m
+    push_lo = (2.0 - (pos - bounds[0]) * k).clamp(0.0, 2.0)
+    push_hi = (2.0 - (bounds[1] - pos) * k).clamp(0.0, 2.0)
+    out = out + (push_lo - push_hi)
     return out / out.norm(dim=-1, keepdim=True).clamp_min(1e-6)
 
 
