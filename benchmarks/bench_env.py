@@ -8,6 +8,11 @@ TorchRL's own per-step overhead is paid by both. Env-steps/s = B * T / wall time
     python benchmarks/bench_env.py                 # B in {1, 64, 1024, 4096}, 1 thread
     python benchmarks/bench_env.py --threads 2 --localizer
 
+Random actions crash AUVs into obstacles every few steps, so the default env resets constantly
+(partial resets through ``"_reset"``), while VMAS ``navigation`` never ends an episode; the
+"no-termination" column (``terminate_on_collision = terminate_on_exit = False``) times the same
+regime as VMAS, without resets.
+
 ``--localizer`` adds the ``localizer`` target source (field at 40 seafloor sensors, eq 16 noise,
 grid-match estimator, refreshed every 10 steps); it needs the physics stage (``uwmarl.physics``).
 VMAS is a benchmark-only extra: ``pip install -e '.[bench]'``.
@@ -43,7 +48,7 @@ def _steps_for(b: int) -> int:
     return {1: 300, 64: 200, 1024: 60, 4096: 20}.get(b, 50)
 
 
-def make_uwmarl(b: int, source: str = "truth"):
+def make_uwmarl(b: int, source: str = "truth", terminate: bool = True):
     from uwmarl.envs import AUVTrackingEnv, EnvConfig
     from uwmarl.envs.config import SourceConfig, TargetConfig
 
@@ -53,6 +58,8 @@ def make_uwmarl(b: int, source: str = "truth"):
         capture_reset=True,
         target=TargetConfig(motion="random_waypoints"),
         source=SourceConfig(kind=source),
+        terminate_on_collision=terminate,
+        terminate_on_exit=terminate,
     )
     return AUVTrackingEnv(cfg, num_envs=b, seed=0)
 
@@ -81,7 +88,7 @@ def main() -> None:
     )
     cols = ["B", "uwmarl steps/s"]
     if not args.no_vmas:
-        cols += ["VMAS navigation steps/s", "ratio"]
+        cols += ["VMAS navigation steps/s", "ratio", "uwmarl no-termination steps/s", "ratio"]
     if args.localizer:
         cols += ["uwmarl + localizer steps/s"]
     print("| " + " | ".join(cols) + " |")
@@ -90,12 +97,14 @@ def main() -> None:
         envs = {"uwmarl": make_uwmarl(b)}
         if not args.no_vmas:
             envs["vmas"] = make_vmas(b)
+            envs["noterm"] = make_uwmarl(b, terminate=False)
         if args.localizer:
             envs["localizer"] = make_uwmarl(b, "localizer")
         sps = _compare(envs, _steps_for(b), args.repeats)
         row = [str(b), f"{sps['uwmarl']:,.0f}"]
         if not args.no_vmas:
-            row += [f"{sps['vmas']:,.0f}", f"{sps['uwmarl'] / sps['vmas']:.2f}x"]
+            row += [f"{sps['vmas']:,.0f}", f"{sps['uwmarl'] / sps['vmas']:.2f}x",
+                    f"{sps['noterm']:,.0f}", f"{sps['noterm'] / sps['vmas']:.2f}x"]
         if args.localizer:
             row += [f"{sps['localizer']:,.0f}"]
         print("| " + " | ".join(row) + " |", flush=True)
