@@ -4,3 +4,5 @@
 defaults:
   - override /data: tracking50m
   - override /physics: shallow20m
+localizer:
+  epochs: 15          # 2500 cells but a short range: converges sooner than the 4 km site

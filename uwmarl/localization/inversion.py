@@ -104,10 +104,11 @@ def invert(
     """Minimise eq 15 ``phi = ||W (d - F(x, y))||^2`` over the target position.
 
     Multi-start Levenberg-Marquardt (Gauss-Newton with adaptive damping) on the weighted
-    residuals: ``phi`` is evaluated on an ``n_grid x n_grid`` grid of starts across the site,
-    the ``n_starts`` best start LM, and the lowest final misfit wins. Positions are kept inside
-    the site. ``d_obs`` / ``w``: ``(B, D)``; ``forward`` maps ``(B, S, 2)`` -> ``(B, S, R, 3)``
-    (one sample per leading index, e.g. a table with per-sample moment ``(B, 1)``).
+    residuals: a log-amplitude misfit is evaluated on an ``n_grid x n_grid`` grid of starts
+    across the site, the ``n_starts`` best start LM on eq 15, and the lowest final ``phi`` wins.
+    Positions are kept inside the site. ``d_obs`` / ``w``: ``(B, D)``; ``forward`` maps
+    ``(B, S, 2)`` -> ``(B, S, R, 3)`` (one sample per leading index, e.g. a table with
+    per-sample moment ``(B, 1)``).
     Returns the estimates ``(B, 2)`` m and their misfit ``(B,)``.
     """
     x0, x1, y0, y1 = site_m
@@ -122,9 +123,22 @@ def invert(
         r = w[:, None] * (d_obs[:, None] - data_vector(forward(xy)))
         return r.square().sum(-1)
 
-    with torch.no_grad():  # misfit at every start, a block of starts at a time (memory)
+    def log_amp(v: torch.Tensor) -> torch.Tensor:  # (..., D) real data -> (..., D/2) ln|E_c|
+        half = v.shape[-1] // 2
+        amp = torch.hypot(v[..., :half], v[..., half:])
+        return torch.log(torch.maximum(amp, REL_FLOOR * amp.amax(-1, keepdim=True)))
+
+    la_obs = log_amp(d_obs)[:, None]
+
+    def coarse(xy: torch.Tensor) -> torch.Tensor:
+        # Start selection on log-amplitudes: eq 15 with eq 17 weights is bounded far from the
+        # data (F -> 0 gives residuals ~ 1/eta) but huge a little off the target, so on a coarse
+        # grid it prefers distant starts; ln|E| misfit is smooth with a wide basin.
+        return (la_obs - log_amp(data_vector(forward(xy)))).square().sum(-1)
+
+    with torch.no_grad():  # coarse misfit at every start, a block of starts at a time
         scores = torch.cat(
-            [phi(blk.expand(b, -1, -1)) for blk in starts.split(chunk)], dim=-1
+            [coarse(blk.expand(b, -1, -1)) for blk in starts.split(chunk)], dim=-1
         )
         best = scores.topk(min(n_starts, starts.shape[0]), dim=-1, largest=False).indices
     xy = starts[best]  # (B, k, 2)
