@@ -5,6 +5,9 @@ defaults:
   - field: default
   - localizer: cnn
   - env: paper
+  - algorithm: masac
+  - train: default
+  - eval: default
   - profile: default
   - _self_
 

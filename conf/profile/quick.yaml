@@ -12,3 +12,19 @@ localizer:
   n_crlb: 100
 env:
   max_steps: 100
+algorithm:
+  buffer_size: 5000
+  batch_size: 64
+  warmup_frames: 100
+  updates_per_frame: 0.05
+  hidden: 64
+train:
+  epochs: 2
+  num_envs: 4
+  steps_per_epoch: 50
+  steps_per_batch: 25
+  eval_every: 1
+  figure_every: 1
+  progress: false
+eval:
+  episodes: 2

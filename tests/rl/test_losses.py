@@ -1,0 +1,134 @@
+"""Loss contracts: each term sends gradient only to its own parameters; NaN in terminal
+next-observations never reaches a loss."""
+
+from __future__ import annotations
+
+import pytest
+import torch
+
+from uwmarl.envs import AUVTrackingEnv, EnvConfig
+from uwmarl.rl.config import AlgorithmConfig
+from uwmarl.rl.masac import STORED_KEYS, prepare_batch
+from uwmarl.rl.nets import OBS, TERMINATED
+from uwmarl.rl.registry import build_learner
+from uwmarl.rl.train import spec_sizes
+
+SAC_FAMILY = [("masac", 2), ("isac", 2), ("sac", 1)]
+
+
+def _env(n: int, b: int = 8):
+    torch.manual_seed(0)
+    return AUVTrackingEnv(EnvConfig(n_agents=n, random_start=True), num_envs=b, seed=1)
+
+
+def _batch(n: int, b: int = 8, t: int = 8):
+    env = _env(n, b)
+    return env, env.rollout(t, break_when_any_done=False)
+
+
+def _ppo(t: int = 8):
+    """A PPO learner and a rollout of its own actor (the loss needs the behaviour log-probs)."""
+    env = _env(1)
+    learner = _learner("ppo", 1, env, ppo_epochs=1)
+    with torch.no_grad():
+        td = env.rollout(t, learner.actor, break_when_any_done=False)
+    return learner, td
+
+
+def _learner(name: str, n: int, env, **kw):
+    obs_dim, spec = spec_sizes(env)
+    params = AlgorithmConfig(name=name, hidden=32, batch_size=16, buffer_size=256, **kw)
+    return build_learner(params, obs_dim=obs_dim, action_spec=spec, n_agents=n)
+
+
+def _groups(learner) -> dict[str, list[torch.Tensor]]:
+    loss = learner.loss
+    return {"actor": list(loss.actor_network_params.values(True, True)),
+            "qvalue": list(loss.qvalue_network_params.values(True, True)),
+            "alpha": [loss.log_alpha]}  # fmt: skip
+
+
+@pytest.mark.parametrize("name, n", SAC_FAMILY)
+@pytest.mark.parametrize("term, owner", [("loss_actor", "actor"), ("loss_qvalue", "qvalue"),
+                                         ("loss_alpha", "alpha")])  # fmt: skip
+def test_sac_term_moves_only_its_parameters(name, n, term, owner):
+    env, td = _batch(n)
+    learner = _learner(name, n, env, alpha_auto=True)
+    batch = prepare_batch(td.reshape(-1).select(*STORED_KEYS), reward_scale=1e-3, team=False)
+    groups = _groups(learner)
+    params = [p for g in groups.values() for p in g]
+    out = learner.losses(batch)
+    grads = torch.autograd.grad(out[term], params, allow_unused=True)
+    i = 0
+    for group, ps in groups.items():
+        for _ in ps:
+            g = grads[i]
+            i += 1
+            nonzero = g is not None and bool(g.abs().sum() > 0)
+            if group == owner:
+                continue
+            assert not nonzero, f"{term} moved {group} parameters"
+    own = [grads[j] for j, p in enumerate(params) if any(p is q for q in groups[owner])]
+    assert any(g is not None and bool(g.abs().sum() > 0) for g in own), f"{term} moved nothing"
+
+
+@pytest.mark.parametrize("term, owner", [("loss_objective", "actor"), ("loss_critic", "critic")])
+def test_ppo_term_moves_only_its_parameters(term, owner):
+    learner, td = _ppo()
+    batch = prepare_batch(td, reward_scale=1e-3, team=False)
+    with torch.no_grad():
+        learner.loss.value_estimator(batch, params=learner.loss.critic_network_params,
+                                     target_params=learner.loss.target_critic_network_params)
+    groups = {"actor": list(learner.loss.actor_network_params.values(True, True)),
+              "critic": list(learner.loss.critic_network_params.values(True, True))}
+    params = groups["actor"] + groups["critic"]
+    out = learner.losses(batch.reshape(-1))
+    grads = torch.autograd.grad(out[term], params, allow_unused=True)
+    moved = {k: False for k in groups}
+    for k, ps in groups.items():
+        for p in ps:
+            g = grads[next(j for j, q in enumerate(params) if q is p)]
+            moved[k] |= g is not None and bool(g.abs().sum() > 0)
+    assert moved[owner] and sum(moved.values()) == 1, moved
+
+
+def _poison(td):
+    """Mark half the transitions terminated and write NaN into their next observations."""
+    flat = td.reshape(-1).clone()
+    term = flat.get(("next", *TERMINATED)).clone()
+    term[::2] = True
+    flat.set(("next", *TERMINATED), term)
+    flat.set(("next", "agents", "done"), term.clone())
+    nxt = flat.get(("next", *OBS)).clone()
+    nxt[::2] = float("nan")
+    flat.set(("next", *OBS), nxt)
+    return flat
+
+
+@pytest.mark.parametrize("name, n", SAC_FAMILY)
+def test_nan_terminal_next_obs_gives_finite_sac_losses(name, n):
+    env, td = _batch(n)
+    learner = _learner(name, n, env, alpha_auto=True)
+    batch = prepare_batch(_poison(td).select(*STORED_KEYS), reward_scale=1e-3, team=False)
+    out = learner.losses(batch)
+    for k in ("loss_actor", "loss_qvalue", "loss_alpha"):
+        assert torch.isfinite(out[k]), k
+    # one full update through the optimisers stays finite too
+    learner.buffer.extend(_poison(td).select(*STORED_KEYS))
+    logs = learner.update()
+    assert all(torch.isfinite(torch.tensor(v)) for v in logs.values())
+
+
+def test_nan_terminal_next_obs_gives_finite_ppo_losses():
+    learner, td = _ppo()
+    poisoned = _poison(td).reshape(td.shape)
+    logs = learner.observe(poisoned)
+    assert logs and all(torch.isfinite(torch.tensor(v)) for v in logs.values())
+
+
+def test_team_critic_outputs_one_value_per_team():
+    env, td = _batch(2)
+    learner = _learner("masac", 2, env, team_critic=True)
+    out = learner.qvalue(td.reshape(-1).select(OBS, ("agents", "action")))
+    q = out.get(("agents", "state_action_value"))
+    assert torch.allclose(q[:, 0], q[:, 1])

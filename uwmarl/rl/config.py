@@ -1,0 +1,121 @@
+"""Typed schemas of the ``algorithm``, ``train`` and ``eval`` config groups.
+
+Values live in ``conf/algorithm/<name>.yaml`` (one file per registered algorithm, the file name is
+the registry key), ``conf/train/*.yaml`` and ``conf/eval/*.yaml``. Defaults follow Table I where the
+paper gives a value (lr 3e-4, gamma 0.99, soft update 0.01, alpha 0.2, replay buffer 5e4, batch 256,
+hidden 256, 100 epochs); everything else is documented at its field.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from uwmarl.config import register
+
+
+@dataclass
+class AlgorithmConfig:
+    """One learner. Off-policy (SAC family) and on-policy (PPO) fields share one schema; each
+    algorithm reads the fields it needs (listed in its module docstring)."""
+
+    name: str = "masac"
+    """Registry key (``masac``, ``isac``, ``sac``, ``ppo``); must match the YAML file name."""
+    n_agents: int | None = None
+    """AUVs the algorithm trains; replaces ``env.n_agents`` (``None``: keep the env's).
+    ``sac`` and ``ppo`` are single-AUV (N = 1)."""
+    centralised_critic: bool = True
+    """Critics see every AUV's observation and action, Q_i(x, a_1..a_N) (eqs 37-42); false gives
+    decentralised critics Q_i(o_i, a_i) (the ``isac`` ablation)."""
+    team_critic: bool = False
+    """One shared critic for the team (trained on the team-mean reward) instead of one per AUV."""
+    share_actor_params: bool = False
+    """All AUVs use one actor network (parameter sharing); false: one actor per AUV."""
+    hidden: int = 256
+    """Hidden layer width of actors and critics (Table I)."""
+    depth: int = 2
+    """Hidden layers of actors and critics."""
+    lr: float = 3.0e-4
+    """Adam learning rate of actors, critics and alpha (Table I)."""
+    gamma: float = 0.99
+    """Discount factor (Table I)."""
+    tau: float = 0.01
+    """Soft-update rate of the target critics, eta in Table I."""
+    alpha: float = 0.2
+    """Entropy coefficient alpha (Table I); the initial value when ``alpha_auto``."""
+    alpha_auto: bool = False
+    """Tune alpha towards ``target_entropy`` (SAC v2) instead of keeping it fixed."""
+    target_entropy: float | None = None
+    """Target entropy per AUV in nats; ``None``: -(action dimensions) = -2."""
+    buffer_size: int = 50_000
+    """Replay buffer capacity in transitions (Table I: 5e4)."""
+    batch_size: int = 256
+    """Transitions per gradient update (Table I); PPO: minibatch size."""
+    updates_per_frame: float = 0.05
+    """Gradient updates per collected env frame (one frame = one step of one env)."""
+    warmup_frames: int = 2_000
+    """Env frames collected with uniform random actions before the first update."""
+    grad_clip: float | None = 10.0
+    """Max global gradient norm per optimiser (``None``: no clipping)."""
+    reward_scale: float = 1.0e-3
+    """Factor on the env reward inside the losses (the paper's rewards are O(1e3) per step);
+    logged rewards stay in the paper's units."""
+    loss_function: str = "l2"
+    """Critic regression loss: ``l2`` (eqs 38-39) or ``smooth_l1``."""
+    # --- on-policy (PPO) only
+    clip_epsilon: float = 0.2
+    """PPO ratio clip."""
+    gae_lambda: float = 0.95
+    """GAE lambda."""
+    ppo_epochs: int = 10
+    """Passes over each collected batch."""
+    entropy_coef: float = 1.0e-3
+    """PPO entropy bonus."""
+    critic_coef: float = 1.0
+    """PPO value-loss weight."""
+
+
+@dataclass
+class TrainConfig:
+    """The training loop: budget, parallel envs, evaluation cadence, logging, checkpoints.
+
+    An epoch is ``num_envs * steps_per_epoch`` env frames. Every epoch starts with fresh episodes
+    from a generator seeded by (seed, epoch), which makes an epoch boundary a complete restart
+    point: a resumed run continues exactly as an uninterrupted one.
+    """
+
+    epochs: int = 100
+    """Training epochs (Table I)."""
+    num_envs: int = 16
+    """Parallel (vectorised) envs B in the collector."""
+    steps_per_epoch: int = 500
+    """Env steps per env per epoch (500 = one full episode of the paper scenario)."""
+    steps_per_batch: int = 50
+    """Env steps per env per collector batch; updates run after each batch."""
+    eval_every: int = 5
+    """Evaluate the deterministic policy every k epochs (and after the last); 0 = never."""
+    figure_every: int = 25
+    """Write an eval trajectory figure to TensorBoard every k epochs (0 = never)."""
+    threads: int = 1
+    """torch threads (intra-op); 1 is fastest on a small, shared CPU."""
+    progress: bool = True
+    """Show a progress bar (frames, reward, speed)."""
+
+
+@dataclass
+class EvalConfig:
+    """Deterministic evaluation episodes (no target respawns): in training and ``uwmarl-eval``."""
+
+    episodes: int = 8
+    """Episodes, run as one batch of parallel envs."""
+    seed: int = 10_000
+    """Seed of the evaluation env's generator; held out from training (epoch seeds differ)."""
+    seeds: int = 3
+    """``uwmarl-eval``: batches from seeds ``seed .. seed + seeds - 1`` (training evaluates
+    ``seed`` only)."""
+    max_steps: int | None = None
+    """Episode horizon in steps (``None``: ``env.max_steps``)."""
+
+
+register("algorithm", AlgorithmConfig)
+register("train", TrainConfig)
+register("eval", EvalConfig)

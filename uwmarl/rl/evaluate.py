@@ -1,0 +1,70 @@
+"""Deterministic evaluation episodes and reference policies (heuristic tracker, random).
+
+:func:`run_episodes` runs one batch of B episodes for ``horizon`` steps and keeps, for each env, its
+first episode only (steps after its first ``done`` are masked), so a termination shortens the
+tracked time instead of starting a fresh, easier episode. Target respawns are the env config's
+business; evaluation envs are built with ``capture_reset=False`` (:func:`eval_env_config`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import torch
+from tensordict import TensorDictBase
+from torchrl.envs.utils import ExplorationType, set_exploration_type
+
+from uwmarl.envs import AUVTrackingEnv, HeuristicTracker
+from uwmarl.rl.metrics import EpisodeStats, summarise
+from uwmarl.rl.nets import ACTION
+
+
+def eval_env_config(env_cfg, *, n_agents: int):
+    """The evaluation variant of an env config: N AUVs, no target respawn."""
+    return dataclasses.replace(env_cfg, n_agents=n_agents, capture_reset=False)
+
+
+class RandomPolicy:
+    """Uniform actions in the box from its own generator (reproducible per seed)."""
+
+    def __init__(self, n_agents: int, act_dim: int = 2, seed: int = 0) -> None:
+        self.shape = (n_agents, act_dim)
+        self.rng = torch.Generator().manual_seed(seed)
+
+    def __call__(self, td: TensorDictBase) -> TensorDictBase:
+        td.set(ACTION, torch.rand(*td.batch_size, *self.shape, generator=self.rng) * 2 - 1)
+        return td
+
+
+REFERENCE_POLICIES = {
+    "heuristic": lambda env, seed: HeuristicTracker(env),
+    "random": lambda env, seed: RandomPolicy(env.n_agents, seed=seed),
+}
+
+
+def run_episodes(env: AUVTrackingEnv, policy, *, horizon: int, seed: int):
+    """B = ``env.batch_size`` episodes of ``horizon`` steps from seed ``seed``.
+
+    Returns ``(metrics, rollout)``: flat means of :mod:`uwmarl.rl.metrics` (prefix-free) and the
+    rollout tensordict (B, T) for figures.
+    """
+    rows, td = episode_rows(env, policy, horizon=horizon, seed=seed)
+    return summarise(rows), td
+
+
+def episode_rows(env: AUVTrackingEnv, policy, *, horizon: int, seed: int):
+    """As :func:`run_episodes`, but the per-episode metric rows instead of their means."""
+    env.set_seed(seed)
+    with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
+        td = env.rollout(horizon, policy, break_when_any_done=False, auto_reset=True)
+    b = env.batch_size[0]
+    cfg = env.config
+    stats = EpisodeStats(b, env.n_agents, target_distance_m=cfg.target_distance_m,
+                         radius_m=cfg.auv.radius_m, dt_s=cfg.auv.dt_s, horizon=horizon)
+    done = td.get(("next", "done")).reshape(b, -1)
+    # alive at t: no done before t (the done step itself still counts)
+    before = torch.cat([torch.zeros(b, 1, dtype=torch.bool), done[:, :-1]], 1).cumsum(1) > 0
+    for t in range(td.shape[1]):
+        stats.step(td[:, t], alive=~before[:, t])
+    stats.close_all()
+    return stats.rows, td

@@ -1,0 +1,124 @@
+"""Figs 6-7 and the results table from training run folders (``history.json`` per run).
+
+* Fig 6: mean total (team) reward per epoch for each algorithm, the band a 95 % confidence
+  interval over seeds (Student t);
+* Fig 7: mean and variance of the total reward over the last ``last`` epochs (50 in the paper),
+  per algorithm (mean over seeds, error bar the 95 % CI of that mean);
+* :func:`summary`: final-epoch means with 95 % CIs over seeds of every ``eval/`` and ``train/``
+  metric (what the README table reports).
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+from matplotlib.figure import Figure
+from scipy import stats
+
+ORDER = ("masac", "isac", "sac", "ppo")
+
+
+def load_runs(root: str | Path) -> dict[str, list[list[dict]]]:
+    """{algorithm: [history of each seed]} from every ``run.json`` + ``history.json`` under
+    ``root`` (a sweep folder, or one run; runs still in progress count with their epochs)."""
+    runs: dict[str, list[list[dict]]] = {}
+    for m in sorted(Path(root).rglob("run.json")):
+        h = m.with_name("history.json")
+        meta = json.loads(m.read_text())
+        if not h.is_file() or "algorithm" not in meta:
+            continue
+        runs.setdefault(meta["algorithm"], []).append(json.loads(h.read_text()))
+    return runs
+
+
+def mean_ci(x: np.ndarray, axis: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """Mean and 95 % CI half-width (Student t) along ``axis``; half-width 0 for one sample."""
+    x = np.asarray(x, dtype=float)
+    n = x.shape[axis]
+    m = np.nanmean(x, axis=axis)
+    if n < 2:
+        return m, np.zeros_like(m)
+    half = stats.t.ppf(0.975, n - 1) * np.nanstd(x, axis=axis, ddof=1) / math.sqrt(n)
+    return m, half
+
+
+def _curves(histories: list[list[dict]], key: str) -> np.ndarray:
+    """(seeds, epochs) array of ``key``, truncated to the shortest run."""
+    n = min(len(h) for h in histories)
+    return np.array([[r.get(key, np.nan) for r in h[:n]] for h in histories], dtype=float)
+
+
+def _ordered(runs: dict) -> list[str]:
+    return [a for a in ORDER if a in runs] + sorted(a for a in runs if a not in ORDER)
+
+
+def fig6(runs: dict, *, key: str = "train/team_reward") -> Figure:
+    fig = Figure(figsize=(6.4, 4.2), dpi=110)
+    ax = fig.add_subplot(1, 1, 1)
+    for algo in _ordered(runs):
+        c = _curves(runs[algo], key)
+        m, h = mean_ci(c)
+        ep = np.arange(1, c.shape[1] + 1)
+        ax.plot(ep, m, label=f"{algo} ({c.shape[0]} seeds)")
+        ax.fill_between(ep, m - h, m + h, alpha=0.25)
+    ax.set_xlabel("epoch")
+    ax.set_ylabel("average total reward per episode")
+    ax.set_title("Fig 6: training reward (band: 95 % CI over seeds)")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    return fig
+
+
+def last_epochs(runs: dict, *, last: int = 50, key: str = "train/team_reward") -> dict:
+    """{algo: {"mean", "mean_ci", "var", "var_ci", "epochs"}} over the last ``last`` epochs."""
+    out = {}
+    for algo in _ordered(runs):
+        c = _curves(runs[algo], key)[:, -last:]
+        m, mh = mean_ci(c.mean(1))
+        v, vh = mean_ci(c.var(1, ddof=1) if c.shape[1] > 1 else np.zeros(c.shape[0]))
+        out[algo] = {"mean": float(m), "mean_ci": float(mh), "var": float(v), "var_ci": float(vh),
+                     "epochs": int(c.shape[1])}  # fmt: skip
+    return out
+
+
+def fig7(runs: dict, *, last: int = 50, key: str = "train/team_reward") -> Figure:
+    s = last_epochs(runs, last=last, key=key)
+    fig = Figure(figsize=(8, 3.6), dpi=110)
+    names = list(s)
+    x = np.arange(len(names))
+    for i, (stat, title) in enumerate((("mean", "mean"), ("var", "variance"))):
+        ax = fig.add_subplot(1, 2, i + 1)
+        ax.bar(x, [s[a][stat] for a in names], yerr=[s[a][f"{stat}_ci"] for a in names],
+               capsize=4, color=["C0", "C1", "C2", "C3", "C4"][: len(names)])  # fmt: skip
+        ax.set_xticks(x, names)
+        n = min(v["epochs"] for v in s.values()) if s else 0
+        ax.set_title(f"Fig 7: {title} of total reward, last {n} epochs")
+        ax.grid(alpha=0.3, axis="y")
+    fig.tight_layout()
+    return fig
+
+
+def summary(runs: dict) -> dict:
+    """{algo: {metric: [mean, ci95], "seeds": n}} of the last epoch's ``eval/`` and ``train/``
+    values over seeds."""
+    out = {}
+    for algo in _ordered(runs):
+        last = [h[-1] for h in runs[algo]]
+        keys = sorted({k for r in last for k in r if k.startswith(("eval/", "train/"))})
+        row: dict = {"seeds": len(last), "epochs": min(r["epoch"] for r in last)}
+        for k in keys:
+            m, h = mean_ci(np.array([r.get(k, np.nan) for r in last], dtype=float))
+            row[k] = [float(m), float(h)]
+        out[algo] = row
+    return out
+
+
+def png_bytes(fig: Figure) -> bytes:
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png")
+    return buf.getvalue()

@@ -1,0 +1,255 @@
+"""MASAC (Sec IV-B, eqs 36-42): decentralised actors, centralised twin soft Q-critics per AUV.
+
+The learner is TorchRL's stock :class:`~torchrl.objectives.SACLoss` (SAC v2, no V network) with its
+keys pointed at the per-agent ``("agents", ...)`` entries, so every quantity carries the agent
+dimension N:
+
+* actors pi_i(a_i | o_i): :func:`uwmarl.rl.nets.make_actor` (eq 37);
+* twin critics Q_{1i}, Q_{2i}(x, a_1..a_N), x = (o_1..o_N), with soft-updated targets
+  (eqs 38-41: y_i = r_i + gamma (1 - d) [min_j Q^-_{ji}(x', a') - alpha log pi_i(a'_i | o'_i)]);
+* actor loss E[alpha log pi_i(a_i | o_i) - min_j Q_{ji}(x, a_1..a_N)] (eq 42), where the other
+  agents' actions are the current policies' samples (SACLoss samples all agents jointly);
+* alpha fixed at Table I's 0.2, or tuned (``alpha_auto``) to a per-AUV target entropy.
+
+:class:`OffPolicyLearner` is shared by ``masac``, ``isac`` (decentralised critics) and ``sac``
+(N = 1): they differ only in the critic's inputs and the agent count. Fields of
+``AlgorithmConfig`` it reads: hidden, depth, lr, gamma, tau, alpha, alpha_auto, target_entropy,
+buffer_size, batch_size, updates_per_frame, warmup_frames, grad_clip, reward_scale,
+loss_function, centralised_critic, team_critic, share_actor_params.
+"""
+
+from __future__ import annotations
+
+import torch
+from tensordict import TensorDictBase
+from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
+from torchrl.objectives import SACLoss, SoftUpdate, ValueEstimators
+
+from uwmarl.rl.nets import ACTION, DONE, OBS, Q_VALUE, REWARD, TERMINATED, make_actor, make_qvalue
+from uwmarl.rl.registry import TrainingDiverged, register_algorithm
+from uwmarl.utils import ConfigError
+
+#: what the replay buffer keeps of each transition (the rest of the env's output is diagnostics)
+STORED_KEYS = (OBS, ACTION, ("next", *OBS), ("next", *REWARD), ("next", *DONE),
+               ("next", *TERMINATED))  # fmt: skip
+
+
+def prepare_batch(batch: TensorDictBase, *, reward_scale: float, team: bool) -> TensorDictBase:
+    """Learner's view of sampled transitions (batch (..., ), agents (..., N)).
+
+    * rewards scaled by ``reward_scale`` (and averaged over the team for a team critic);
+    * non-finite next observations of terminated transitions zeroed: their value is masked by
+      (1 - terminated) in the TD target, but NaN * 0 is NaN, so they must not reach the critic.
+    """
+    batch = batch.clone(False)
+    r = batch.get(("next", *REWARD)) * reward_scale
+    if team:
+        r = r.mean(-2, keepdim=True).expand_as(r)
+    batch.set(("next", *REWARD), r)
+    nxt = batch.get(("next", *OBS))
+    term = batch.get(("next", *TERMINATED))  # (..., N, 1) broadcasts over D_obs
+    batch.set(("next", *OBS), torch.where(term & ~torch.isfinite(nxt), 0.0, nxt))
+    return batch
+
+
+def check_finite(losses: dict[str, torch.Tensor], where: str) -> None:
+    """Raise :class:`TrainingDiverged` naming the first non-finite loss."""
+    for name, value in losses.items():
+        if not bool(torch.isfinite(value).all()):
+            raise TrainingDiverged(f"non-finite {name} ({float(value)}) {where}")
+
+
+class OffPolicyLearner:
+    """SAC-family learner: actors, twin critics, targets, alpha, optimisers, replay buffer.
+
+    Args:
+        obs_dim: D_obs per agent. action_spec: unbatched ``("agents", "action")`` spec (N, 2).
+        centralised: critics read every agent's (o, a) (MASAC) or only their own (ISAC).
+        team_critic: one shared critic trained on the team-mean reward.
+        Remaining arguments: see :class:`uwmarl.rl.config.AlgorithmConfig`.
+    """
+
+    def __init__(
+        self,
+        *,
+        obs_dim: int,
+        action_spec,
+        n_agents: int,
+        centralised: bool,
+        team_critic: bool,
+        share_actor_params: bool,
+        hidden: int,
+        depth: int,
+        lr: float,
+        gamma: float,
+        tau: float,
+        alpha: float,
+        alpha_auto: bool,
+        target_entropy: float | None,
+        buffer_size: int,
+        batch_size: int,
+        updates_per_frame: float,
+        warmup_frames: int,
+        grad_clip: float | None,
+        reward_scale: float,
+        loss_function: str,
+    ) -> None:
+        if batch_size > buffer_size:
+            raise ConfigError(
+                f"algorithm.batch_size={batch_size} is larger than "
+                f"algorithm.buffer_size={buffer_size}"
+            )
+        if loss_function not in ("l2", "smooth_l1"):
+            raise ConfigError(f"algorithm.loss_function={loss_function!r}: use l2 or smooth_l1")
+        if updates_per_frame < 0:
+            raise ConfigError(f"algorithm.updates_per_frame={updates_per_frame} must be >= 0")
+        self.n_agents = n_agents
+        self.action_spec = action_spec
+        self.actor = make_actor(obs_dim=obs_dim, action_spec=action_spec, n_agents=n_agents,
+                                share_params=share_actor_params, hidden=hidden, depth=depth)
+        self.qvalue = make_qvalue(obs_dim=obs_dim, act_dim=action_spec.shape[-1],
+                                  n_agents=n_agents, centralised=centralised or team_critic,
+                                  share_params=team_critic, hidden=hidden, depth=depth)
+        # target entropy per AUV: log pi_i is per agent (..., N), so -A, not -N A as "auto" gives
+        tgt_ent = -float(action_spec.shape[-1]) if target_entropy is None else target_entropy
+        self.loss = SACLoss(
+            actor_network=self.actor,
+            qvalue_network=self.qvalue,
+            num_qvalue_nets=2,
+            loss_function=loss_function,
+            alpha_init=alpha,
+            fixed_alpha=not alpha_auto,
+            target_entropy=tgt_ent,
+            delay_qvalue=True,
+            action_spec=action_spec,
+        )
+        self.loss.set_keys(state_action_value=Q_VALUE, action=ACTION, reward=REWARD, done=DONE,
+                           terminated=TERMINATED)  # fmt: skip
+        self.loss.make_value_estimator(ValueEstimators.TD0, gamma=gamma)
+        self.target_updater = SoftUpdate(self.loss, tau=tau)
+        self.optimisers = {
+            "actor": torch.optim.Adam(self.loss.actor_network_params.values(True, True), lr=lr),
+            "qvalue": torch.optim.Adam(self.loss.qvalue_network_params.values(True, True), lr=lr),
+        }
+        if alpha_auto:
+            self.optimisers["alpha"] = torch.optim.Adam([self.loss.log_alpha], lr=lr)
+        self.buffer = TensorDictReplayBuffer(
+            storage=LazyTensorStorage(buffer_size), batch_size=batch_size
+        )
+        self.batch_size = batch_size
+        self.updates_per_frame = updates_per_frame
+        self.warmup_frames = warmup_frames
+        self.grad_clip = grad_clip
+        self.reward_scale = reward_scale
+        self.team = team_critic
+        self.frames = 0
+        self.updates = 0
+        self._credit = 0.0  # fractional updates carried over between batches
+
+    # ------------------------------------------------------------------ acting
+
+    def behaviour(self, td: TensorDictBase) -> TensorDictBase:
+        """Collector policy: uniform random actions during warm-up, then samples of pi."""
+        if self.frames < self.warmup_frames:
+            shape = (*td.batch_size, self.n_agents, self.action_spec.shape[-1])
+            td.set(ACTION, torch.rand(shape) * 2.0 - 1.0)  # global RNG: checkpointed
+            return td
+        return self.actor(td)
+
+    # ------------------------------------------------------------------ learning
+
+    def losses(self, batch: TensorDictBase) -> dict[str, torch.Tensor]:
+        """SACLoss terms on a prepared batch: ``loss_actor``, ``loss_qvalue``, ``loss_alpha``."""
+        out = self.loss(batch)
+        return {k: out[k] for k in ("loss_actor", "loss_qvalue", "loss_alpha", "alpha", "entropy")}
+
+    def update(self) -> dict[str, float]:
+        """One gradient step of actors, critics (and alpha) on a uniform sample; soft update."""
+        batch = prepare_batch(self.buffer.sample(), reward_scale=self.reward_scale, team=self.team)
+        out = self.losses(batch)
+        check_finite({f"loss/{k[5:]}": out[k] for k in ("loss_actor", "loss_qvalue",
+                                                        "loss_alpha")},
+                     f"at update {self.updates + 1}")
+        for opt in self.optimisers.values():
+            opt.zero_grad(set_to_none=True)
+        # each term only reaches its own parameters (SACLoss detaches the rest), so one backward
+        # of the sum gives every optimiser its own gradient
+        (out["loss_actor"] + out["loss_qvalue"] + out["loss_alpha"]).backward()
+        if self.grad_clip is not None:
+            for opt in self.optimisers.values():
+                torch.nn.utils.clip_grad_norm_(opt.param_groups[0]["params"], self.grad_clip)
+        for opt in self.optimisers.values():
+            opt.step()
+        self.target_updater.step()
+        self.updates += 1
+        names = {"loss_actor": "loss/actor", "loss_qvalue": "loss/qvalue",
+                 "loss_alpha": "loss/alpha", "alpha": "loss/alpha_value", "entropy": "loss/entropy"}
+        return {name: float(out[k].detach()) for k, name in names.items()}
+
+    def observe(self, batch: TensorDictBase) -> dict[str, float]:
+        """Store a collector batch (B, T) and run ``updates_per_frame`` updates per frame.
+
+        Returns the mean of each logged loss over this batch's updates (empty if none ran).
+        """
+        self.buffer.extend(batch.select(*STORED_KEYS).reshape(-1))
+        n_frames = batch.numel()
+        self.frames += n_frames
+        if self.frames < self.warmup_frames or len(self.buffer) < self.batch_size:
+            return {}
+        self._credit += n_frames * self.updates_per_frame
+        n_updates = int(self._credit)
+        self._credit -= n_updates
+        logs: dict[str, float] = {}
+        for _ in range(n_updates):
+            for k, v in self.update().items():
+                logs[k] = logs.get(k, 0.0) + v / n_updates
+        return logs
+
+    # ------------------------------------------------------------------ state
+
+    def state_dict(self) -> dict:
+        """Everything needed to continue exactly: networks, targets, log-alpha (all in the loss
+        module), optimisers, replay buffer and counters."""
+        return {
+            "loss": self.loss.state_dict(),
+            "optimisers": {k: o.state_dict() for k, o in self.optimisers.items()},
+            "buffer": self.buffer.state_dict(),
+            "counters": {"frames": self.frames, "updates": self.updates, "credit": self._credit},
+        }
+
+    def load_state_dict(self, state: dict) -> None:
+        self.loss.load_state_dict(state["loss"])
+        for k, o in self.optimisers.items():
+            o.load_state_dict(state["optimisers"][k])
+        self.buffer.load_state_dict(state["buffer"])
+        c = state["counters"]
+        self.frames, self.updates, self._credit = c["frames"], c["updates"], c["credit"]
+
+
+def off_policy_kwargs(params) -> dict:
+    """The ``AlgorithmConfig`` fields :class:`OffPolicyLearner` takes, as keyword arguments."""
+    return {
+        "team_critic": params.team_critic,
+        "share_actor_params": params.share_actor_params,
+        "hidden": params.hidden,
+        "depth": params.depth,
+        "lr": params.lr,
+        "gamma": params.gamma,
+        "tau": params.tau,
+        "alpha": params.alpha,
+        "alpha_auto": params.alpha_auto,
+        "target_entropy": params.target_entropy,
+        "buffer_size": params.buffer_size,
+        "batch_size": params.batch_size,
+        "updates_per_frame": params.updates_per_frame,
+        "warmup_frames": params.warmup_frames,
+        "grad_clip": params.grad_clip,
+        "reward_scale": params.reward_scale,
+        "loss_function": params.loss_function,
+    }
+
+
+@register_algorithm("masac", doc="decentralised actors, centralised twin critics (eqs 36-42)")
+def build_masac(params, *, obs_dim: int, action_spec, n_agents: int) -> OffPolicyLearner:
+    return OffPolicyLearner(obs_dim=obs_dim, action_spec=action_spec, n_agents=n_agents,
+                            centralised=params.centralised_critic, **off_policy_kwargs(params))
