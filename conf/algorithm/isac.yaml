@@ -18,8 +18,8 @@ alpha_auto: false
 target_entropy: null         # per AUV; null = -2 (action dimensions)
 buffer_size: 50000
 batch_size: 256
-updates_per_frame: 0.05      # gradient updates per env frame
+updates_per_frame: 0.03      # gradient updates per env frame
 warmup_frames: 2000          # uniform random actions first
 grad_clip: 10.0
-reward_scale: 1.0e-3         # paper rewards are O(1e3) per step
+reward_scale: 1.0e-2         # paper rewards are O(1e3) per step -> O(10)
 loss_function: l2

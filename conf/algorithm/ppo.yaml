@@ -13,7 +13,7 @@ lr: 3.0e-4
 gamma: 0.99
 batch_size: 256              # minibatch
 grad_clip: 1.0
-reward_scale: 1.0e-3
+reward_scale: 1.0e-2
 clip_epsilon: 0.2
 gae_lambda: 0.95
 ppo_epochs: 10

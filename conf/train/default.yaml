@@ -7,6 +7,8 @@ epochs: 100
 num_envs: 16
 steps_per_epoch: 500
 steps_per_batch: 50
+warmup_policy: random    # or heuristic: noisy scripted-tracker warm-up data (off-policy only)
+warmup_noise: 0.3
 eval_every: 5
 figure_every: 25
 threads: 1

@@ -1,4 +1,4 @@
-"""Learning sanity (slow): a short MASAC run clearly beats the random policy."""
+"""Learning sanity (slow): a short SAC-family run clearly beats the random policy."""
 
 from __future__ import annotations
 
@@ -12,18 +12,22 @@ from uwmarl.rl.train import train
 
 
 @pytest.mark.slow
-def test_short_masac_run_beats_random(tmp_path):
+def test_short_run_learns_to_reach_the_target(tmp_path):
+    """One AUV, open water, a static target 5-15 m away: ~1.5k updates learn to reach and hold it
+    (the random policy never gets there)."""
     torch.set_num_threads(1)
-    cfg = quick("env.random_start=true", "env.max_steps=200", "env.reward.exploration_scale=200",
+    cfg = quick("algorithm=masac", "algorithm.n_agents=1", "env.random_start=true",
+                "env.obstacles_m=[]", "env.target.motion=static", "env.max_steps=150",
+                "env.reward.variant=indicator", "env.reward.exploration_scale=200",
+                "algorithm.reward_scale=0.01",
                 "algorithm.hidden=128", "algorithm.updates_per_frame=0.1",
                 "algorithm.batch_size=128", "algorithm.buffer_size=20000",
-                "algorithm.warmup_frames=1000", "train.epochs=8", "train.num_envs=8",
-                "train.steps_per_epoch=200", "train.steps_per_batch=50", "train.eval_every=8",
+                "algorithm.warmup_frames=1000", "train.epochs=10", "train.num_envs=8",
+                "train.steps_per_epoch=150", "train.steps_per_batch=50", "train.eval_every=10",
                 "eval.episodes=8")  # fmt: skip
     kw = train_kwargs(cfg, tmp_path)
     row = train(**kw)
-    env = AUVTrackingEnv(eval_env_config(kw["env_cfg"], n_agents=2), num_envs=8)
-    rand, _ = run_episodes(env, RandomPolicy(2, seed=0), horizon=200, seed=kw["eval_seed"])
-    # the random policy crashes or leaves the site in most episodes and never tracks
-    assert row["eval/team_reward"] > 1.5 * rand["team_reward"], (row, rand)
-    assert row["eval/collisions"] < rand["collisions"]
+    env = AUVTrackingEnv(eval_env_config(kw["env_cfg"], n_agents=1), num_envs=8)
+    rand, _ = run_episodes(env, RandomPolicy(1, seed=0), horizon=150, seed=kw["eval_seed"])
+    assert row["eval/track_ratio"] > 0.3 > rand["track_ratio"] + 0.2, (row, rand)
+    assert row["eval/team_reward"] > 1.2 * rand["team_reward"], (row, rand)

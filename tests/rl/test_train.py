@@ -54,7 +54,7 @@ def _flat_state(state: dict) -> dict[str, torch.Tensor]:
 
 @pytest.mark.parametrize("name", ["masac", "ppo"])
 def test_resume_k_plus_k_equals_2k(name, tmp_path):
-    cfg = quick(f"algorithm={name}", "train.epochs=2")
+    cfg = quick(f"algorithm={name}", "train.epochs=2", "train.eval_every=0")
     train(**train_kwargs(cfg, tmp_path / "straight"))
     train(**train_kwargs(cfg, tmp_path / "first", epochs=1))
     train(**train_kwargs(cfg, tmp_path / "second", resume=tmp_path / "first" / CHECKPOINT))
@@ -74,7 +74,7 @@ def test_resume_k_plus_k_equals_2k(name, tmp_path):
 def test_non_finite_loss_stops_and_keeps_last_good_checkpoint(tmp_path, monkeypatch):
     from uwmarl.rl import masac
 
-    cfg = quick("train.epochs=3")
+    cfg = quick("train.epochs=3", "train.eval_every=0")
     real = masac.OffPolicyLearner.losses
 
     def poisoned(self, batch):

@@ -61,6 +61,7 @@ def task(cfg: DictConfig) -> None:
         steps_per_epoch=tcfg.steps_per_epoch, steps_per_batch=tcfg.steps_per_batch,
         eval_every=tcfg.eval_every, eval_episodes=ecfg.episodes, eval_seed=ecfg.seed,
         eval_horizon=ecfg.max_steps, figure_every=tcfg.figure_every, seed=int(cfg.seed),
+        warmup_policy=tcfg.warmup_policy, warmup_noise=tcfg.warmup_noise,
         out_dir=out, resume=cfg.resume, logger=logger, progress=tcfg.progress,
     )  # fmt: skip
     atomic_write_json(out / "metrics.json", {"algorithm": algo.name, "seed": int(cfg.seed), **row})

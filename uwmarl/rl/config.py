@@ -50,14 +50,14 @@ class AlgorithmConfig:
     """Replay buffer capacity in transitions (Table I: 5e4)."""
     batch_size: int = 256
     """Transitions per gradient update (Table I); PPO: minibatch size."""
-    updates_per_frame: float = 0.05
+    updates_per_frame: float = 0.03
     """Gradient updates per collected env frame (one frame = one step of one env)."""
     warmup_frames: int = 2_000
     """Env frames collected with uniform random actions before the first update."""
     grad_clip: float | None = 10.0
     """Max global gradient norm per optimiser (``None``: no clipping)."""
-    reward_scale: float = 1.0e-3
-    """Factor on the env reward inside the losses (the paper's rewards are O(1e3) per step);
+    reward_scale: float = 1.0e-2
+    """Factor on the env reward inside the losses (the paper's rewards are O(1e3) per step, O(10) after scaling);
     logged rewards stay in the paper's units."""
     loss_function: str = "l2"
     """Critic regression loss: ``l2`` (eqs 38-39) or ``smooth_l1``."""
@@ -91,6 +91,12 @@ class TrainConfig:
     """Env steps per env per epoch (500 = one full episode of the paper scenario)."""
     steps_per_batch: int = 50
     """Env steps per env per collector batch; updates run after each batch."""
+    warmup_policy: str = "random"
+    """Behaviour of the off-policy warm-up frames: ``random`` (uniform actions) or ``heuristic``
+    (the scripted tracker plus N(0, ``warmup_noise``^2) action noise: demonstrations in the
+    replay buffer, the actor still starts from scratch)."""
+    warmup_noise: float = 0.3
+    """Action noise std of the ``heuristic`` warm-up behaviour."""
     eval_every: int = 5
     """Evaluate the deterministic policy every k epochs (and after the last); 0 = never."""
     figure_every: int = 25

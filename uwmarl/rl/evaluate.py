@@ -36,6 +36,20 @@ class RandomPolicy:
         return td
 
 
+class NoisyPolicy:
+    """``policy`` plus Gaussian action noise of std ``std`` (global RNG), clipped to the box: a
+    scripted tracker turned into exploratory warm-up data for an off-policy learner."""
+
+    def __init__(self, policy, std: float) -> None:
+        self.policy, self.std = policy, std
+
+    def __call__(self, td: TensorDictBase) -> TensorDictBase:
+        td = self.policy(td)
+        a = td.get(ACTION)
+        td.set(ACTION, (a + self.std * torch.randn_like(a)).clamp(-1.0, 1.0))
+        return td
+
+
 REFERENCE_POLICIES = {
     "heuristic": lambda env, seed: HeuristicTracker(env),
     "random": lambda env, seed: RandomPolicy(env.n_agents, seed=seed),

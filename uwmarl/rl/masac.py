@@ -148,9 +148,15 @@ class OffPolicyLearner:
 
     # ------------------------------------------------------------------ acting
 
+    #: optional warm-up behaviour ``(td) -> td`` (e.g. a noisy scripted tracker); ``None``: uniform
+    warmup_policy = None
+
     def behaviour(self, td: TensorDictBase) -> TensorDictBase:
-        """Collector policy: uniform random actions during warm-up, then samples of pi."""
+        """Collector policy: the warm-up behaviour (uniform random actions unless
+        ``warmup_policy`` is set) for the first ``warmup_frames`` frames, then samples of pi."""
         if self.frames < self.warmup_frames:
+            if self.warmup_policy is not None:
+                return self.warmup_policy(td)
             shape = (*td.batch_size, self.n_agents, self.action_spec.shape[-1])
             td.set(ACTION, torch.rand(shape) * 2.0 - 1.0)  # global RNG: checkpointed
             return td

@@ -23,8 +23,8 @@ import numpy as np
 import torch
 from torchrl.collectors import Collector
 
-from uwmarl.envs import AUVTrackingEnv
-from uwmarl.rl.evaluate import eval_env_config, run_episodes
+from uwmarl.envs import AUVTrackingEnv, HeuristicTracker
+from uwmarl.rl.evaluate import NoisyPolicy, eval_env_config, run_episodes
 from uwmarl.rl.metrics import EpisodeStats, summarise
 from uwmarl.rl.registry import TrainingDiverged, build_learner
 from uwmarl.utils import ConfigError, atomic_torch_save, atomic_write_json, load_verified
@@ -88,6 +88,8 @@ def train(
     eval_horizon: int | None,
     figure_every: int,
     seed: int,
+    warmup_policy: str = "random",
+    warmup_noise: float = 0.3,
     out_dir: str | Path,
     resume: str | Path | None = None,
     logger=None,
@@ -112,6 +114,13 @@ def train(
     obs_dim, action_spec = spec_sizes(env)
     n = env.n_agents
     learner = build_learner(algorithm, obs_dim=obs_dim, action_spec=action_spec, n_agents=n)
+    if warmup_policy == "heuristic":
+        if not hasattr(learner, "warmup_policy"):
+            raise ConfigError(f"train.warmup_policy=heuristic needs an off-policy algorithm, "
+                              f"not {algorithm.name}")  # fmt: skip
+        learner.warmup_policy = NoisyPolicy(HeuristicTracker(env), warmup_noise)
+    elif warmup_policy != "random":
+        raise ConfigError(f"train.warmup_policy={warmup_policy!r}: use random or heuristic")
     algo_dict, env_dict = dataclasses.asdict(algorithm), dataclasses.asdict(env_cfg)
     history: list[dict] = []
     start = 0
