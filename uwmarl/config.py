@@ -117,8 +117,9 @@ class DataConfig:
     n_nuisance_models: int = 8
     """Distinct (seabed conductivity, water depth) earth models drawn when either is randomised;
     each sample uses one of them (each model costs one field table)."""
-    cache_dir: str = "outputs/cache/localization"
-    """Where generated datasets are cached (key = hash of every value that affects them)."""
+    cache_dir: str | None = "outputs/cache/localization"
+    """Where generated datasets are cached (key = hash of every value that affects them);
+    ``null`` = generate every time."""
 
 
 @dataclass
