@@ -1,6 +1,8 @@
 # The paper scenario with the target position from the localization stage: the shaft-rate field at
-# 40 seafloor sensors (4 lines x 10) of the 20 m deep tracking site, eq 16 noise, an estimator,
-# refreshed every 10 steps (2 s).
+# the seafloor sensors of the 20 m deep tracking site (one line of 40 along x, the layout of
+# `data=tracking50m`), eq 16 noise, an estimator, refreshed every step (0.2 s).
+# A localizer trained with `uwmarl-localize +experiment=tracking50m` plugs in as
+#   env=localizer env.source.localizer.estimator=trained env.source.localizer.checkpoint=PATH
 defaults:
   - env_schema
   - paper
@@ -15,10 +17,10 @@ source:
       moment_am: 1.0
       heading_rad: 0.0
       source_depth_m: 5.0
-    n_lines: 4
-    sensors_per_line: 10
+    n_lines: 1
+    sensors_per_line: 40
     noise_eta: 0.1
-    refresh_every: 10
+    refresh_every: 1
     estimator: grid_match
     checkpoint: null
     grid_step_m: 1.0

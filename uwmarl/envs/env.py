@@ -223,7 +223,7 @@ class AUVTrackingEnv(EnvBase):
         loc = src.localizer
         ph = loc.physics
         site = tuple(float(v) for v in self.config.site_m)
-        sensors = tracking_sensors(site, loc.n_lines, loc.sensors_per_line, ph.depth_m[-1])
+        sensors = tracking_sensors(site, loc.n_lines, loc.sensors_per_line, ph.depth_m[1])
         if field_fn is None:
             field_fn = hed_field_fn(
                 sensors,

@@ -36,6 +36,7 @@ import torch
 from torch import Tensor
 
 from uwmarl.envs.scenario import sample_free_points
+from uwmarl.utils.errors import ConfigError
 
 # ----------------------------------------------------------------------------- steering
 
@@ -364,8 +365,20 @@ class EstimatorContext:
     """Path of a trained estimator, if any."""
 
 
+def _trained(ctx: EstimatorContext) -> TargetEstimator:
+    """A network trained by ``uwmarl-localize`` (imported lazily: the localization stage)."""
+    if not ctx.checkpoint:
+        raise ConfigError(
+            "env.source.localizer.estimator=trained needs env.source.localizer.checkpoint=PATH"
+        )
+    from uwmarl.localization.estimator import TrainedLocalizer
+
+    return TrainedLocalizer(ctx.checkpoint, sensors_xyz=ctx.sensors_xyz)
+
+
 ESTIMATORS: dict[str, Callable[[EstimatorContext], TargetEstimator]] = {
     "grid_match": lambda ctx: GridMatchEstimator(ctx.field_fn, ctx.site, ctx.grid_step_m),
+    "trained": _trained,
 }
 
 
@@ -377,13 +390,16 @@ def register_estimator(name: str, factory: Callable[[EstimatorContext], TargetEs
 def tracking_sensors(
     site: tuple[float, float, float, float], n_lines: int, per_line: int, depth_m: float
 ) -> Tensor:
-    """(R, 3) float64 seafloor sensors: ``n_lines`` lines along x, cell-centred in the site."""
-    x0, x1, y0, y1 = site
-    xs = x0 + (torch.arange(per_line, dtype=torch.float64) + 0.5) * (x1 - x0) / per_line
-    ys = y0 + (torch.arange(n_lines, dtype=torch.float64) + 0.5) * (y1 - y0) / n_lines
-    gy, gx = torch.meshgrid(ys, xs, indexing="ij")
-    z = torch.full_like(gx, float(depth_m))
-    return torch.stack([gx.reshape(-1), gy.reshape(-1), z.reshape(-1)], -1)
+    """(R, 3) float64 seafloor sensors: ``n_lines`` lines along x, cell-centred in the site.
+
+    The same layout as the localization stage's datasets
+    (:func:`uwmarl.localization.layout.sensor_positions`), so a localizer trained there reads the
+    env's sensors in the order it was trained on.
+    """
+    from uwmarl.localization.layout import sensor_positions
+
+    return sensor_positions(site_m=site, n_lines=n_lines, sensors_per_line=per_line,
+                            line_y_m=None, seafloor_m=depth_m)
 
 
 def hed_field_fn(

@@ -1,0 +1,95 @@
+"""A localizer trained by the localization stage drives the tracking env's target source."""
+
+import math
+
+import pytest
+import torch
+
+from uwmarl.config import PhysicsConfig
+from uwmarl.envs import AUVTrackingEnv, EnvConfig
+from uwmarl.envs.config import LocalizerConfig as EnvLocalizerConfig
+from uwmarl.envs.config import SourceConfig
+from uwmarl.localization.config import LocalizerConfig
+from uwmarl.localization.dataset import DatasetSpec
+from uwmarl.localization.estimator import TrainedLocalizer
+from uwmarl.localization.models import model_kwargs
+from uwmarl.localization.pipeline import DataPlan, train_run
+from uwmarl.physics import FieldTable, add_noise
+from uwmarl.utils import ConfigError
+
+SITE = (-25.0, 25.0, -25.0, 25.0)
+PHYS = dict(freq_hz=5.0, depth_m=(0.0, 20.0), conductivity_s_per_m=(1e-8, 3.33, 1.0),
+            source_depth_m=5.0, moment_am=1.0, heading_rad=0.0)
+
+
+@pytest.fixture(scope="module")
+def checkpoint(tmp_path_factory):
+    """A small CNN on the tracking site: 12.5 m cells (16 classes), one line of 8 sensors."""
+    torch.set_num_threads(1)
+    spec = DatasetSpec(site_m=SITE, cell_m=12.5, n_lines=1, sensors_per_line=8, line_y_m=None,
+                       sampling="uniform", **PHYS)
+    plan = DataPlan(spec=spec, n_train=2000, n_val=300, n_test=300, seed=0, noise_eta=0.1,
+                    noise_floor_v_per_m=0.0, representation="logamp_phase",
+                    resample_noise=True, cache_dir=None)
+    cfg = LocalizerConfig(name="cnn", channels=[16, 16, 32, 32, 32], hidden=[64])
+    out = tmp_path_factory.mktemp("loc")
+    m = train_run(plan, name="cnn", model_kwargs=model_kwargs("cnn", cfg), epochs=10,
+                  batch_size=64, lr=3e-3, adam_eps=1e-8, lr_schedule="cosine", weight_decay=0.0,
+                  eval_batch_size=512, n_inversion=0, n_crlb=0, seed=0, out_dir=out,
+                  progress=False)
+    assert m["test/accuracy"] > 0.5
+    return str(out / "checkpoints" / "best.pt"), spec
+
+
+def test_estimator_maps_readings_to_positions(checkpoint):
+    path, spec = checkpoint
+    est = TrainedLocalizer(path, sensors_xyz=spec.sensors())
+    table = FieldTable(spec.sensors(), source_depth=5.0, freq=5.0, depth=(0.0, 20.0),
+                       conductivity=(1e-8, 3.33, 1.0), r_max=100.0)
+    g = torch.Generator().manual_seed(3)
+    xy = (torch.rand(200, 2, generator=g, dtype=torch.float64) - 0.5) * 44.0
+    readings = add_noise(table(xy), 0.1, generator=g)
+    out = est(readings)
+    assert out.shape == (200, 2) and out.dtype == torch.float64
+    err = (out - xy).norm(dim=-1)
+    assert float(err.median()) < 12.5  # within about a cell (chance would be ~20 m)
+
+
+def _env_cfg(path, per_line=8):
+    loc = EnvLocalizerConfig(
+        physics=PhysicsConfig(freq_hz=5.0, depth_m=[0.0, 20.0],
+                              conductivity_s_per_m=[1e-8, 3.33, 1.0]),
+        n_lines=1, sensors_per_line=per_line, estimator="trained", checkpoint=path,
+        refresh_every=1,
+    )
+    return EnvConfig(source=SourceConfig(kind="localizer", localizer=loc), max_steps=20)
+
+
+def test_env_runs_on_the_trained_localizer(checkpoint):
+    path, _ = checkpoint
+    env = AUVTrackingEnv(_env_cfg(path), num_envs=4, seed=0)
+    td = env.rollout(10, break_when_any_done=False)
+    err = td["next", "info", "localization_error"]
+    assert torch.isfinite(err).all()
+    assert float(err.median()) < 12.5 * math.sqrt(2)
+
+
+def test_mismatched_sensor_layout_is_one_line(checkpoint):
+    path, _ = checkpoint
+    with pytest.raises(ConfigError, match="sensor layout") as exc:
+        AUVTrackingEnv(_env_cfg(path, per_line=10), num_envs=1)
+    assert "\n" not in str(exc.value)
+
+
+def test_trained_estimator_needs_a_checkpoint():
+    with pytest.raises(ConfigError, match="checkpoint"):
+        AUVTrackingEnv(_env_cfg(None), num_envs=1)
+
+
+def test_corrupt_checkpoint_is_refused(checkpoint, tmp_path):
+    path, _ = checkpoint
+    bad = tmp_path / "best.pt"
+    bad.write_bytes(open(path, "rb").read()[:-10])
+    (tmp_path / "best.pt.sha256").write_text(open(path + ".sha256").read())
+    with pytest.raises(ConfigError, match="corrupt"):
+        TrainedLocalizer(str(bad))
