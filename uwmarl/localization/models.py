@@ -103,7 +103,40 @@ def _mlp(
     return nn.Sequential(*layers)
 
 
-class CNN(nn.Module):
+class Localizer(nn.Module):
+    """Base of the registered models: :class:`InputNorm`, the model's own layers, then the fully
+    connected layers and softmax layer of :func:`_mlp` (``hidden``, ``activation``, ``head``,
+    ``grid_shape``).
+
+    A subclass builds its layers in :meth:`build_body` from ``(C, H, W)`` inputs and its own
+    constructor keys, and returns the width of the features it hands to the head; the head is
+    stored as ``head_attr`` (the name its checkpoints' keys use).
+    """
+
+    head_attr = "head"
+
+    def __init__(
+        self,
+        input_shape: tuple[int, int, int],
+        n_classes: int,
+        *,
+        hidden: list[int],
+        activation: str,
+        head: str = "dense",
+        grid_shape: tuple[int, int] | None = None,
+        **body: object,
+    ) -> None:
+        super().__init__()
+        self.norm = InputNorm(input_shape[0])
+        n_features = self.build_body(input_shape, activation, **body)
+        setattr(self, self.head_attr,
+                _mlp(n_features, hidden, n_classes, activation, head, grid_shape))
+
+    def build_body(self, input_shape: tuple[int, int, int], act: str, **body: object) -> int:
+        raise NotImplementedError
+
+
+class CNN(Localizer):
     """Convolution layers with max pooling, then fully connected layers (Sec IV-A, Table I).
 
     Layer ``i`` is a ``kernels[i]`` square convolution with ``channels[i]`` outputs, stride 1 and
@@ -113,73 +146,52 @@ class CNN(nn.Module):
     in its other three rows.
     """
 
-    def __init__(
+    def build_body(
         self,
         input_shape: tuple[int, int, int],
-        n_classes: int,
+        act: str,
         *,
         channels: list[int],
         kernels: list[int],
         pool: list[bool],
-        hidden: list[int],
-        activation: str,
-        head: str = "dense",
-        grid_shape: tuple[int, int] | None = None,
-    ) -> None:
-        super().__init__()
+    ) -> int:
         if not (len(channels) == len(kernels) == len(pool)) or not channels:
             raise ConfigError(
                 "localizer.channels, localizer.kernels and localizer.pool must have the same "
                 f"non-zero length, got {len(channels)}, {len(kernels)}, {len(pool)}"
             )
         c, h, w = input_shape
-        self.norm = InputNorm(c)
         layers: list[nn.Module] = []
         for c_out, k, p in zip(channels, kernels, pool):
             kernel = (min(k, h), min(k, w))
             # 'same' output size; even kernels need one more pad on one side (left/top less)
             pad = ((kernel[1] - 1) // 2, kernel[1] // 2, (kernel[0] - 1) // 2, kernel[0] // 2)
-            layers += [nn.ZeroPad2d(pad), nn.Conv2d(c, c_out, kernel), _act(activation)]
+            layers += [nn.ZeroPad2d(pad), nn.Conv2d(c, c_out, kernel), activation(act)]
             if p:
                 win = (min(2, h), min(2, w))
                 layers.append(nn.MaxPool2d(win))
                 h, w = h // win[0], w // win[1]
             c = c_out
         self.features = nn.Sequential(*layers)
-        self.head = _mlp(c * h * w, hidden, n_classes, activation, head, grid_shape)
+        return c * h * w
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         return self.head(self.features(self.norm(x)).flatten(1))
 
 
-def _act(name: str) -> nn.Module:
-    return activation(name)
-
-
-class Elman(nn.Module):
+class Elman(Localizer):
     """Elman network (``torch.nn.RNN``, tanh) reading the array column by column.
 
     Step ``j`` of the sequence is the ``C * H`` features of sensor ``j`` on every line; the final
     hidden state goes through the fully connected head.
     """
 
-    def __init__(
-        self,
-        input_shape: tuple[int, int, int],
-        n_classes: int,
-        *,
-        rnn_hidden: int,
-        rnn_layers: int,
-        hidden: list[int],
-        activation: str,
-        head: str = "dense",
-        grid_shape: tuple[int, int] | None = None,
-    ) -> None:
-        super().__init__()
+    def build_body(
+        self, input_shape: tuple[int, int, int], act: str, *, rnn_hidden: int, rnn_layers: int
+    ) -> int:
         c, h, _ = input_shape
-        self.norm = InputNorm(c)
         self.rnn = nn.RNN(c * h, rnn_hidden, num_layers=rnn_layers, batch_first=True)
-        self.head = _mlp(rnn_hidden, hidden, n_classes, activation, head, grid_shape)
+        return rnn_hidden
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         x = self.norm(x)
@@ -188,23 +200,14 @@ class Elman(nn.Module):
         return self.head(h_n[-1])
 
 
-class BP(nn.Module):
+class BP(Localizer):
     """Back-propagation network: the flattened array through fully connected layers."""
 
-    def __init__(
-        self,
-        input_shape: tuple[int, int, int],
-        n_classes: int,
-        *,
-        hidden: list[int],
-        activation: str,
-        head: str = "dense",
-        grid_shape: tuple[int, int] | None = None,
-    ) -> None:
-        super().__init__()
+    head_attr = "net"
+
+    def build_body(self, input_shape: tuple[int, int, int], act: str) -> int:
         c, h, w = input_shape
-        self.norm = InputNorm(c)
-        self.net = _mlp(c * h * w, hidden, n_classes, activation, head, grid_shape)
+        return c * h * w
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         return self.net(self.norm(x).flatten(1))
@@ -214,7 +217,7 @@ class BP(nn.Module):
 class ModelEntry:
     """A registered model: its class and the ``localizer.*`` keys its constructor takes."""
 
-    cls: type[nn.Module]
+    cls: type[Localizer]
     keys: tuple[str, ...]
 
 
