@@ -26,7 +26,7 @@ from uwmarl.localization.evaluate import (
 from uwmarl.localization.features import make_features, n_channels
 from uwmarl.localization.inversion import crlb_rmse, invert, weights
 from uwmarl.localization.models import build_model
-from uwmarl.localization.train import train
+from uwmarl.localization.train import RECIPE_KEYS, train
 from uwmarl.physics import data_vector
 from uwmarl.utils.errors import ConfigError
 from uwmarl.utils.io import load_verified
@@ -117,20 +117,21 @@ def train_run(
     *,
     name: str,
     model_kwargs: dict,
-    epochs: int,
-    batch_size: int,
-    lr: float,
-    adam_eps: float,
-    lr_schedule: str,
-    weight_decay: float,
     eval_batch_size: int,
     n_inversion: int,
     n_crlb: int,
     seed: int,
     out_dir: Path,
     progress: bool = True,
+    **recipe: object,
 ) -> dict[str, float]:
-    """Train localizer ``name`` on ``plan``'s data; return test metrics of the best checkpoint."""
+    """Train localizer ``name`` on ``plan``'s data; return test metrics of the best checkpoint.
+
+    ``recipe``: the training keys of :func:`~.train.train`, :data:`~.train.RECIPE_KEYS`
+    (``epochs``, ``batch_size``, ``lr``, ``adam_eps``, ``lr_schedule``, ``weight_decay``).
+    """
+    if set(recipe) != set(RECIPE_KEYS):
+        raise TypeError(f"train_run() takes the recipe keys {RECIPE_KEYS}, got {sorted(recipe)}")
     grid = plan.spec.grid()
     torch.manual_seed(seed)
     model = build_model(name, input_shape=plan.input_shape, n_classes=grid.n_classes,
@@ -154,24 +155,19 @@ def train_run(
         train_labels=clean["train"]["label"],
         val_inputs=x_val,
         val_labels=clean["val"]["label"],
-        epochs=epochs,
-        batch_size=batch_size,
-        lr=lr,
-        adam_eps=adam_eps,
-        lr_schedule=lr_schedule,
-        weight_decay=weight_decay,
         seed=seed,
         out_dir=out_dir,
         checkpoint_meta=_meta(plan, name, model_kwargs),
         eval_batch_size=eval_batch_size,
         progress=progress,
+        **recipe,
     )
     train_s = time.perf_counter() - t1
     best = load_verified(Path(out_dir) / "checkpoints" / "best.pt", what="checkpoint")
     model.load_state_dict(best["state_dict"])
     metrics = {
         "localizer": name,
-        "train/epochs": epochs,
+        "train/epochs": recipe["epochs"],
         "train/best_epoch": int(best["epoch"]),
         "train/final_accuracy": history[-1]["train/accuracy"],
         "val/best_accuracy": float(best["val_accuracy"]),

@@ -24,6 +24,8 @@ from uwmarl.utils.errors import ConfigError
 from uwmarl.utils.io import atomic_torch_save, atomic_write_json
 
 LR_SCHEDULES = ("constant", "cosine")
+RECIPE_KEYS = ("epochs", "batch_size", "lr", "adam_eps", "lr_schedule", "weight_decay")
+"""The keywords of :func:`train` that make up the training recipe (``localizer.*`` keys)."""
 
 
 def lr_factor(schedule: str, step: int, total: int) -> float:
