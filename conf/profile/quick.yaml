@@ -28,3 +28,6 @@ train:
   progress: false
 eval:
   episodes: 2
+pipeline:
+  localizer_epochs: 2
+  localizer_n_train: 2000

@@ -1,0 +1,12 @@
+# Root config of uwmarl-pipeline (the fusion algorithm, Algorithm 1): the shared root with the
+# tracking-site localizer data (data=tracking50m, physics=shallow20m), the policy trained on the
+# paper's training procedure (env=train), and the paper scenario (env/paper) for the fused
+# evaluation. Budgets of the localizer run are pipeline.localizer_* (profile=quick shrinks them).
+defaults:
+  - pipeline: pipeline_schema
+  - env@pipeline_eval_env: paper
+  - config
+  - override data: tracking50m
+  - override physics: shallow20m
+  - override env: train
+  - _self_

@@ -1,0 +1,43 @@
+"""``uwmarl-pipeline`` end to end on the quick profile: localize, track, fuse."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+
+def _run(tmp_path, *overrides):
+    return subprocess.run(
+        [sys.executable, "-m", "uwmarl.cli.pipeline", "profile=quick", "eval.seeds=1",
+         f"hydra.run.dir={tmp_path}", *overrides],
+        capture_output=True, text=True, timeout=400,
+    )
+
+
+def test_pipeline_quick_writes_fused_metrics(tmp_path):
+    res = _run(tmp_path)
+    assert res.returncode == 0, res.stderr[-2000:]
+    assert res.stdout.strip().splitlines()[-1] == str(tmp_path)
+    m = json.loads((tmp_path / "metrics.json").read_text())
+    for prefix in ("fused", "truth", "heuristic_fused"):
+        assert 0.0 <= m[f"{prefix}/track_ratio"] <= 1.0
+    assert "localizer/test/accuracy" in m
+    assert (tmp_path / "localizer" / "checkpoints" / "best.pt").is_file()
+    assert (tmp_path / "policy" / "checkpoint.pt").is_file()
+    assert (tmp_path / "trajectory.png").stat().st_size > 1000
+    # reuse both checkpoints: no training, same fused evaluation
+    again = tmp_path / "again"
+    res2 = _run(again, f"pipeline.localizer_checkpoint={m['localizer_checkpoint']}",
+                f"pipeline.policy_checkpoint={m['policy_checkpoint']}")
+    assert res2.returncode == 0, res2.stderr[-2000:]
+    m2 = json.loads((again / "metrics.json").read_text())
+    assert m2["fused/track_ratio"] == pytest.approx(m["fused/track_ratio"])
+    assert not (again / "policy").exists()
+
+
+def test_pipeline_site_mismatch_is_one_line(tmp_path):
+    res = _run(tmp_path, "data=survey4km", "physics=sea50m")
+    assert res.returncode == 2
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and "data.site_m" in lines[0]

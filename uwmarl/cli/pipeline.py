@@ -1,0 +1,186 @@
+"""``uwmarl-pipeline``: the fusion algorithm end to end (Algorithm 1, Fig 8).
+
+1. **Localize.** Train the tracking-site localizer (``data`` / ``physics`` / ``localizer`` groups;
+   default ``data=tracking50m physics=shallow20m localizer=cnn``) into ``localizer/``, or reuse
+   ``pipeline.localizer_checkpoint``.
+2. **Track.** Train the tracking policy (``algorithm`` / ``train`` / ``env`` groups; default MASAC
+   on ``env=train``) into ``policy/``, or reuse ``pipeline.policy_checkpoint``.
+3. **Fuse.** Evaluate the policy on the paper scenario (``pipeline.eval_env``'s scenario with the
+   target position from the trained localizer: the field of the true target at the same seafloor
+   sensors, eq 16 noise, the network's estimate every ``pipeline.refresh_every`` steps), next to
+   the same policy on the true position and the heuristic tracker on the localizer.
+
+Writes ``metrics.json`` (flat: ``localizer/...``, ``fused/...``, ``truth/...``,
+``heuristic_fused/...``) and ``trajectory.png`` (the fused episode, as Fig 8) into the run folder.
+
+    uwmarl-pipeline                                  # ~45 min on 2 CPU cores
+    uwmarl-pipeline profile=quick                    # smoke run, ~1 min
+    uwmarl-pipeline pipeline.localizer_checkpoint=PATH pipeline.policy_checkpoint=PATH
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from pathlib import Path
+
+import torch
+from omegaconf import DictConfig
+
+from uwmarl.cli._hydra import cli, run_dir
+from uwmarl.config import register, to_object
+from uwmarl.utils import ConfigError
+from uwmarl.utils.io import atomic_write_json
+
+
+@dataclass
+class PipelineConfig:
+    """What the fusion run reuses and how it evaluates."""
+
+    localizer_checkpoint: str | None = None
+    """``checkpoints/best.pt`` of a ``uwmarl-localize`` run to reuse; ``None`` trains one."""
+    policy_checkpoint: str | None = None
+    """``checkpoint.pt`` of a ``uwmarl-train`` run to reuse; ``None`` trains one."""
+    localizer_epochs: int | None = 15
+    """Epochs of the localizer run (``None``: ``localizer.epochs``)."""
+    localizer_n_train: int | None = 50_000
+    """Training positions of the localizer run (``None``: ``data.n_train``)."""
+    refresh_every: int = 1
+    """Env steps between localizer estimates (the estimate is held in between)."""
+    threads: int = 1
+    """torch threads for every stage."""
+
+
+register("pipeline", PipelineConfig)
+
+
+def localizer_checkpoint(cfg: DictConfig, out: Path) -> tuple[str, dict]:
+    """Train the stage-1 localizer into ``out`` (or reuse one); (checkpoint path, metrics)."""
+    pipe = to_object(cfg.pipeline)
+    if pipe.localizer_checkpoint:
+        return str(pipe.localizer_checkpoint), {}
+    from uwmarl.localization.models import model_kwargs
+    from uwmarl.localization.pipeline import DataPlan, train_run
+
+    loc, data = to_object(cfg.localizer), to_object(cfg.data)
+    if pipe.localizer_epochs is not None:
+        loc = dataclasses.replace(loc, epochs=pipe.localizer_epochs)
+    if pipe.localizer_n_train is not None:
+        data = dataclasses.replace(data, n_train=pipe.localizer_n_train)
+    plan = DataPlan.from_config(data, to_object(cfg.physics))
+    metrics = train_run(
+        plan, name=loc.name, model_kwargs=model_kwargs(loc.name, loc), epochs=loc.epochs,
+        batch_size=loc.batch_size, lr=loc.lr, adam_eps=loc.adam_eps, lr_schedule=loc.lr_schedule,
+        weight_decay=loc.weight_decay, eval_batch_size=loc.eval_batch_size,
+        n_inversion=loc.n_inversion, n_crlb=loc.n_crlb, seed=int(cfg.seed), out_dir=out,
+    )  # fmt: skip
+    atomic_write_json(out / "metrics.json", metrics)
+    return str(out / "checkpoints" / "best.pt"), metrics
+
+
+def policy_checkpoint(cfg: DictConfig, out: Path) -> str:
+    """Train the stage-2 policy into ``out`` (or reuse one); the checkpoint path."""
+    pipe = to_object(cfg.pipeline)
+    if pipe.policy_checkpoint:
+        return str(pipe.policy_checkpoint)
+    from uwmarl.rl.registry import resolve_n_agents
+    from uwmarl.rl.train import train
+
+    algo, env_cfg = to_object(cfg.algorithm), to_object(cfg.env)
+    tcfg, ecfg = to_object(cfg.train), to_object(cfg.eval)
+    n = resolve_n_agents(algo.name, algo.n_agents, env_cfg.n_agents)
+    row = train(
+        algorithm=algo, env_cfg=dataclasses.replace(env_cfg, n_agents=n), epochs=tcfg.epochs,
+        num_envs=tcfg.num_envs, steps_per_epoch=tcfg.steps_per_epoch,
+        steps_per_batch=tcfg.steps_per_batch, eval_every=tcfg.eval_every,
+        eval_episodes=ecfg.episodes, eval_seed=ecfg.seed, eval_horizon=ecfg.max_steps,
+        figure_every=tcfg.figure_every, seed=int(cfg.seed), warmup_policy=tcfg.warmup_policy,
+        warmup_noise=tcfg.warmup_noise, out_dir=out, progress=tcfg.progress,
+    )  # fmt: skip
+    atomic_write_json(out / "metrics.json", {"algorithm": algo.name, **row})
+    return str(out / "checkpoint.pt")
+
+
+def fused_env_config(cfg: DictConfig, loc_ckpt: str):
+    """``pipeline_eval_env`` with the target source: the trained localizer on the data sensors."""
+    from uwmarl.envs.config import EnvConfig, LocalizerConfig, SourceConfig
+
+    base = to_object(cfg.pipeline_eval_env)
+    if not isinstance(base, EnvConfig):
+        raise ConfigError("pipeline_eval_env must be an env config")
+    data, phys = to_object(cfg.data), to_object(cfg.physics)
+    if [float(v) for v in data.site_m] != [float(v) for v in base.site_m]:
+        raise ConfigError(f"data.site_m {list(data.site_m)} must equal the tracking site "
+                          f"env.site_m {list(base.site_m)} (use data=tracking50m)")  # fmt: skip
+    loc = LocalizerConfig(
+        physics=phys, n_lines=data.n_lines, sensors_per_line=data.sensors_per_line,
+        noise_eta=data.noise_eta, noise_floor_v_per_m=data.noise_floor_v_per_m,
+        refresh_every=to_object(cfg.pipeline).refresh_every, estimator="trained",
+        checkpoint=loc_ckpt,
+    )  # fmt: skip
+    return dataclasses.replace(base, source=SourceConfig(kind="localizer", localizer=loc))
+
+
+def evaluate(policy_ckpt: str, env_cfg, *, episodes: int, seeds: int, seed: int, horizon: int):
+    """Deterministic episodes of a checkpoint's policy: (flat means, first rollout, env)."""
+    from uwmarl.cli.eval import checkpoint_policy
+
+    env, actor, _ = checkpoint_policy(policy_ckpt, env_cfg, episodes)
+    return _episodes(env, actor, seeds=seeds, seed=seed, horizon=horizon)
+
+
+def _episodes(env, policy, *, seeds: int, seed: int, horizon: int):
+    from uwmarl.rl.evaluate import episode_rows
+    from uwmarl.rl.metrics import summarise
+
+    rows, first = [], None
+    for k in range(seeds):
+        r, td = episode_rows(env, policy, horizon=horizon, seed=seed + k)
+        rows += r
+        first = td if first is None else first
+    return summarise(rows), first, env
+
+
+def task(cfg: DictConfig) -> None:
+    from uwmarl.envs import AUVTrackingEnv, HeuristicTracker
+    from uwmarl.envs.render import render_episode
+    from uwmarl.rl.evaluate import eval_env_config
+
+    pipe, ecfg = to_object(cfg.pipeline), to_object(cfg.eval)
+    torch.set_num_threads(pipe.threads)
+    out = run_dir()
+    loc_ckpt, loc_metrics = localizer_checkpoint(cfg, out / "localizer")
+    fused_cfg = fused_env_config(cfg, loc_ckpt)  # checks the layout before the long training
+    pol_ckpt = policy_checkpoint(cfg, out / "policy")
+    horizon = ecfg.max_steps or fused_cfg.max_steps
+    kw = dict(episodes=ecfg.episodes, seeds=ecfg.seeds, seed=ecfg.seed, horizon=horizon)
+    fused, fused_td, env = evaluate(pol_ckpt, fused_cfg, **kw)
+    truth_cfg = dataclasses.replace(fused_cfg, source=to_object(cfg.pipeline_eval_env).source)
+    truth, _, _ = evaluate(pol_ckpt, truth_cfg, **kw)
+    h_env = AUVTrackingEnv(eval_env_config(fused_cfg, n_agents=env.n_agents),
+                           num_envs=ecfg.episodes)  # fmt: skip
+    heur, _, _ = _episodes(h_env, HeuristicTracker(h_env), seeds=ecfg.seeds, seed=ecfg.seed,
+                           horizon=horizon)
+    keep = ("test/accuracy", "test/err_mean_median_m", "test/err_mean_p90_m",
+            "test/err_mean_rmse_m", "crlb/rmse_m")  # fmt: skip
+    metrics = {
+        "localizer_checkpoint": loc_ckpt,
+        "policy_checkpoint": pol_ckpt,
+        **{f"localizer/{k}": loc_metrics[k] for k in keep if k in loc_metrics},
+        **{f"fused/{k}": v for k, v in fused.items()},
+        **{f"truth/{k}": v for k, v in truth.items()},
+        **{f"heuristic_fused/{k}": v for k, v in heur.items()},
+    }
+    metrics = {k: (None if isinstance(v, float) and v != v else v) for k, v in metrics.items()}
+    atomic_write_json(out / "metrics.json", metrics)
+    render_episode(fused_td, env.scene(), png=out / "trajectory.png")
+    for name in ("fused", "truth", "heuristic_fused"):
+        print(f"{name:16s} track ratio {metrics[f'{name}/track_ratio']:.3f}  team reward "
+              f"{metrics[f'{name}/team_reward']:.4g}  collisions/episode "
+              f"{metrics[f'{name}/collisions']:.2f}")  # fmt: skip
+
+
+main = cli(task, config_name="uwmarl_pipeline")
+
+if __name__ == "__main__":
+    main()
