@@ -39,3 +39,15 @@ def test_quick_profile_composes():
     with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
         cfg = compose(config_name="config", overrides=["profile=quick"])
     assert cfg.field.n_sources < 401
+
+
+@pytest.mark.parametrize("root", sorted(p.stem for p in CONF.glob("uwmarl_*.yaml")))
+@pytest.mark.parametrize("profile", ["default", "quick"])
+def test_command_roots_compose(root, profile):
+    """Each command's own root (uwmarl-train, -eval, -pipeline) composes with both profiles."""
+    import importlib
+
+    importlib.import_module("uwmarl.cli.pipeline")  # registers the pipeline schema
+    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
+        cfg = compose(config_name=root, overrides=[f"profile={profile}"])
+    assert "env" in cfg and "algorithm" in cfg
