@@ -17,8 +17,10 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install --quiet -e '.[test]'
 	touch $(STAMP)
 
+# The main job: the fusion pipeline (train the tracking-site localizer, train MASAC, evaluate the
+# fused policy). Pass overrides with ARGS, e.g. `make run ARGS=profile=quick`.
 run: $(STAMP)
-	$(VENV)/bin/uwmarl-field
+	$(VENV)/bin/uwmarl-pipeline $(ARGS)
 
 test: $(STAMP)
 	$(PY) -m pytest -q -m "not slow"
@@ -30,7 +32,11 @@ lint: $(STAMP)
 	$(VENV)/bin/ruff check .
 
 bench: $(STAMP)
-	$(PY) benchmarks/bench_efield.py
+	$(PY) -m pip install --quiet -e '.[bench]'
+	$(PY) benchmarks/bench_efield.py --threads 1
+	$(PY) benchmarks/bench_env.py --localizer
+	$(PY) benchmarks/bench_localizer.py --threads 1
+	$(PY) benchmarks/bench_train.py
 
 clean:
 	rm -rf $(VENV) .pytest_cache .ruff_cache
