@@ -8,7 +8,9 @@ dimension N:
 * twin critics Q_{1i}, Q_{2i}(x, a_1..a_N), x = (o_1..o_N), with soft-updated targets
   (eqs 38-41: y_i = r_i + gamma (1 - d) [min_j Q^-_{ji}(x', a') - alpha log pi_i(a'_i | o'_i)]);
 * actor loss E[alpha log pi_i(a_i | o_i) - min_j Q_{ji}(x, a_1..a_N)] (eq 42), where the other
-  agents' actions are the current policies' samples (SACLoss samples all agents jointly);
+  agents' actions are the current policies' samples (SACLoss samples all agents jointly). The
+  loss is averaged over agents, so with centralised critics actor i also follows its team-mates'
+  critics through a_i (a cooperative coupling; MADDPG would use Q_i alone with buffer actions);
 * alpha fixed at Table I's 0.2, or tuned (``alpha_auto``) to a per-AUV target entropy.
 
 :class:`OffPolicyLearner` is shared by ``masac``, ``isac`` (decentralised critics) and ``sac``
