@@ -5,8 +5,9 @@
     uwmarl-train -m algorithm=masac,isac,sac,ppo seed=0,1,2
     uwmarl-train resume=outputs/train/<time>/checkpoint.pt train.epochs=200
 
-The run folder gets ``run.json`` (algorithm, seed, flat hyper-parameters), ``checkpoint.pt`` (+ ``.sha256``), ``history.json``, ``metrics.json`` (the last
-epoch's row) and ``tb/`` (TensorBoard: ``train/``, ``eval/``, ``loss/``, ``time/``, hparams).
+The run folder gets ``run.json`` (algorithm, seed, flat hyper-parameters), ``checkpoint.pt``
+(+ ``.sha256``), ``history.json``, ``metrics.json`` (the last epoch's row) and ``tb/``
+(TensorBoard: ``train/``, ``eval/``, ``loss/``, ``time/``, hparams).
 """
 
 from __future__ import annotations

@@ -57,8 +57,8 @@ class AlgorithmConfig:
     grad_clip: float | None = 10.0
     """Max global gradient norm per optimiser (``None``: no clipping)."""
     reward_scale: float = 1.0e-2
-    """Factor on the env reward inside the losses (the paper's rewards are O(1e3) per step, O(10) after scaling);
-    logged rewards stay in the paper's units."""
+    """Factor on the env reward inside the losses (the paper's rewards are O(1e3) per step, O(10)
+    after scaling); logged rewards stay in the env's units."""
     loss_function: str = "l2"
     """Critic regression loss: ``l2`` (eqs 38-39) or ``smooth_l1``."""
     # --- on-policy (PPO) only
