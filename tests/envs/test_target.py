@@ -109,7 +109,9 @@ def test_localizer_source_refreshes_every_k_steps():
         assert readings.dtype == torch.complex128 and readings.shape[1:] == (40, 3)
         return GridMatchEstimator(field, SITE, 1.0)(readings)
 
-    cfg = dict(source=SourceConfig(kind="localizer"))
+    # no capture respawn: a respawned target is only seen at the next refresh, which would
+    # break the staleness bound below by the jump
+    cfg = dict(source=SourceConfig(kind="localizer"), capture_reset=False)
     cfg["source"].localizer.refresh_every = 5
     env = AUVTrackingEnv(train_cfg(**cfg), num_envs=3, estimator=estimator, field_fn=field,
                          noise_fn=fake_noise)  # fmt: skip

@@ -94,6 +94,13 @@ class AUVTrackingEnv(EnvBase):
 
     batch_locked = True
 
+    @classmethod
+    def _complete_done(cls, done_spec, data):
+        """Every step and reset output already holds all done keys at their spec shapes (root
+        and per agent), so TorchRL's generic completion pass (a spec traversal per call) is
+        skipped; ``check_env_specs`` in the tests guards the contract."""
+        return data
+
     def __init__(
         self,
         config: EnvConfig | None = None,
@@ -328,6 +335,7 @@ class AUVTrackingEnv(EnvBase):
         self._last: TensorDict | None = None  # last observation td (reset / step output)
         self._pool: dict | None = None  # pre-drawn initial states, see _draw_pool
         self._pool_size = self._pool_ptr = 0
+        # a refill costs a fixed overhead (rejection sampling, one geometry pass): amortise it
         self._pool_capacity = max(64, b // 4)
 
     def _set_seed(self, seed: int | None) -> None:
