@@ -20,25 +20,9 @@ _SHORT = ("mode", "checkpoint", "runs")
 
 
 def _train(loc, plan, seed: int) -> dict:
-    from uwmarl.localization.models import model_kwargs
-    from uwmarl.localization.pipeline import train_run
+    from uwmarl.localization.pipeline import train_from_config
 
-    return train_run(
-        plan,
-        name=loc.name,
-        model_kwargs=model_kwargs(loc.name, loc),
-        epochs=loc.epochs,
-        batch_size=loc.batch_size,
-        lr=loc.lr,
-        adam_eps=loc.adam_eps,
-        lr_schedule=loc.lr_schedule,
-        weight_decay=loc.weight_decay,
-        eval_batch_size=loc.eval_batch_size,
-        n_inversion=loc.n_inversion,
-        n_crlb=loc.n_crlb,
-        seed=seed,
-        out_dir=run_dir(),
-    )
+    return train_from_config(loc, plan, seed=seed, out_dir=run_dir())
 
 
 def _eval(loc, plan, seed: int) -> dict:

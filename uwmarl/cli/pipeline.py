@@ -59,8 +59,7 @@ def localizer_checkpoint(cfg: DictConfig, out: Path) -> tuple[str, dict]:
     pipe = to_object(cfg.pipeline)
     if pipe.localizer_checkpoint:
         return str(pipe.localizer_checkpoint), {}
-    from uwmarl.localization.models import model_kwargs
-    from uwmarl.localization.pipeline import DataPlan, train_run
+    from uwmarl.localization.pipeline import DataPlan, train_from_config
 
     loc, data = to_object(cfg.localizer), to_object(cfg.data)
     if pipe.localizer_epochs is not None:
@@ -68,12 +67,7 @@ def localizer_checkpoint(cfg: DictConfig, out: Path) -> tuple[str, dict]:
     if pipe.localizer_n_train is not None:
         data = dataclasses.replace(data, n_train=pipe.localizer_n_train)
     plan = DataPlan.from_config(data, to_object(cfg.physics))
-    metrics = train_run(
-        plan, name=loc.name, model_kwargs=model_kwargs(loc.name, loc), epochs=loc.epochs,
-        batch_size=loc.batch_size, lr=loc.lr, adam_eps=loc.adam_eps, lr_schedule=loc.lr_schedule,
-        weight_decay=loc.weight_decay, eval_batch_size=loc.eval_batch_size,
-        n_inversion=loc.n_inversion, n_crlb=loc.n_crlb, seed=int(cfg.seed), out_dir=out,
-    )  # fmt: skip
+    metrics = train_from_config(loc, plan, seed=int(cfg.seed), out_dir=out)
     atomic_write_json(out / "metrics.json", metrics)
     return str(out / "checkpoints" / "best.pt"), metrics
 

@@ -180,6 +180,20 @@ def train_run(
     return metrics
 
 
+def train_from_config(loc, plan: DataPlan, *, seed: int, out_dir: Path,
+                      progress: bool = True) -> dict[str, float]:
+    """:func:`train_run` with the model and recipe of a ``LocalizerConfig`` (the entry points'
+    one mapping from config to arguments)."""
+    from uwmarl.localization.models import model_kwargs
+
+    return train_run(
+        plan, name=loc.name, model_kwargs=model_kwargs(loc.name, loc),
+        eval_batch_size=loc.eval_batch_size, n_inversion=loc.n_inversion, n_crlb=loc.n_crlb,
+        seed=seed, out_dir=out_dir, progress=progress,
+        **{key: getattr(loc, key) for key in RECIPE_KEYS},
+    )  # fmt: skip
+
+
 def load_checkpoint(path: str | None, plan: DataPlan, *, name: str | None) -> nn.Module:
     """Rebuild a trained model from ``path`` and check it fits ``plan``'s data.
 
