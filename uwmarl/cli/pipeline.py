@@ -95,17 +95,26 @@ def policy_checkpoint(cfg: DictConfig, out: Path) -> str:
     return str(out / "checkpoint.pt")
 
 
-def fused_env_config(cfg: DictConfig, loc_ckpt: str):
-    """``pipeline_eval_env`` with the target source: the trained localizer on the data sensors."""
-    from uwmarl.envs.config import EnvConfig, LocalizerConfig, SourceConfig
+def check_sites(cfg: DictConfig):
+    """The evaluation env config, after checking that the localizer's site is the tracking site."""
+    from uwmarl.envs.config import EnvConfig
 
     base = to_object(cfg.pipeline_eval_env)
     if not isinstance(base, EnvConfig):
         raise ConfigError("pipeline_eval_env must be an env config")
-    data, phys = to_object(cfg.data), to_object(cfg.physics)
-    if [float(v) for v in data.site_m] != [float(v) for v in base.site_m]:
-        raise ConfigError(f"data.site_m {list(data.site_m)} must equal the tracking site "
+    site = [float(v) for v in to_object(cfg.data).site_m]
+    if site != [float(v) for v in base.site_m]:
+        raise ConfigError(f"data.site_m {site} must equal the tracking site "
                           f"env.site_m {list(base.site_m)} (use data=tracking50m)")  # fmt: skip
+    return base
+
+
+def fused_env_config(cfg: DictConfig, loc_ckpt: str):
+    """``pipeline_eval_env`` with the target source: the trained localizer on the data sensors."""
+    from uwmarl.envs.config import LocalizerConfig, SourceConfig
+
+    base = check_sites(cfg)
+    data, phys = to_object(cfg.data), to_object(cfg.physics)
     loc = LocalizerConfig(
         physics=phys, n_lines=data.n_lines, sensors_per_line=data.sensors_per_line,
         noise_eta=data.noise_eta, noise_floor_v_per_m=data.noise_floor_v_per_m,
@@ -143,8 +152,9 @@ def task(cfg: DictConfig) -> None:
     pipe, ecfg = to_object(cfg.pipeline), to_object(cfg.eval)
     torch.set_num_threads(pipe.threads)
     out = run_dir()
+    check_sites(cfg)  # before any training
     loc_ckpt, loc_metrics = localizer_checkpoint(cfg, out / "localizer")
-    fused_cfg = fused_env_config(cfg, loc_ckpt)  # checks the layout before the long training
+    fused_cfg = fused_env_config(cfg, loc_ckpt)  # checks the sensor layout before the policy
     pol_ckpt = policy_checkpoint(cfg, out / "policy")
     horizon = ecfg.max_steps or fused_cfg.max_steps
     kw = dict(episodes=ecfg.episodes, seeds=ecfg.seeds, seed=ecfg.seed, horizon=horizon)
