@@ -10,6 +10,6 @@ steps_per_batch: 50
 warmup_policy: random    # or heuristic: noisy scripted-tracker warm-up data (off-policy only)
 warmup_noise: 0.3
 eval_every: 5
-figure_every: 25
+figure_every: 5           # a trajectory figure at each evaluation
 threads: 1
 progress: true

@@ -42,7 +42,7 @@ def test_eval_checkpoint_and_reference_policies(tiny_checkpoint, tmp_path, monke
         m = json.loads((out / "metrics.json").read_text())
         assert m["episodes"] == 4 and m["n_agents"] == 2
         for k in ("team_reward", "track_ratio", "track_ratio_all", "mean_distance_m",
-                  "time_to_contact_s", "collisions", "connected", "captures"):
+                  "time_to_contact_s", "collisions", "connected", "lambda2", "captures"):
             assert k in m
         assert 0.0 <= m["track_ratio_all"] <= m["track_ratio"] <= 1.0
         assert (out / "trajectory.png").stat().st_size > 1000

@@ -99,8 +99,8 @@ class TrainConfig:
     """Action noise std of the ``heuristic`` warm-up behaviour."""
     eval_every: int = 5
     """Evaluate the deterministic policy every k epochs (and after the last); 0 = never."""
-    figure_every: int = 25
-    """Write an eval trajectory figure to TensorBoard every k epochs (0 = never)."""
+    figure_every: int = 5
+    """Write an eval trajectory figure to TensorBoard every k epochs (0 = never; 5: every eval)."""
     threads: int = 1
     """torch threads (intra-op); 1 is fastest on a small, shared CPU."""
     progress: bool = True

@@ -12,7 +12,8 @@ captures so far (B,). :class:`EpisodeStats` accumulates them per env and closes 
 * ``time_to_contact_s``: first step with an AUV within the target distance, times dt (episodes
   without contact are left out; ``contact_rate`` is their complement);
 * ``collisions``: contacts with an obstacle or a team-mate (hull radius) per episode;
-* ``connected``: fraction of steps with lambda_2 > 0 (eq 11-13's graph connected);
+* ``connected``: fraction of steps with lambda_2 > 0 (eqs 11-13: the link graph is connected;
+  0 for N = 1); ``lambda2``: its mean algebraic connectivity (eq 24's r_C);
 * ``captures``: target arrivals per episode; ``episode_steps``: mean length.
 """
 
@@ -23,7 +24,8 @@ import math
 import torch
 from tensordict import TensorDictBase
 
-_SUMS = ("team", "within_any", "within_all", "dist", "connected", "collisions", "steps")
+_SUMS = ("team", "within_any", "within_all", "dist", "connected", "lambda2", "collisions",
+         "steps")
 
 
 class EpisodeStats:
@@ -69,6 +71,7 @@ class EpisodeStats:
         s["within_all"] += within.all(-1).float() * w
         s["dist"] += d.min(-1).values * w
         s["connected"] += (lam2 > 1e-6).float() * w
+        s["lambda2"] += lam2 * w
         s["collisions"] += collided.any(-1).float() * w
         s["steps"] += w
         s["captures"] = torch.where(live, caps, s["captures"])
@@ -96,6 +99,7 @@ class EpisodeStats:
                 "time_to_contact_s": fc * self.dt if fc > 0 else math.nan,
                 "collisions": float(s["collisions"][i]),
                 "connected": float(s["connected"][i]) / steps,
+                "lambda2": float(s["lambda2"][i]) / steps,
                 "captures": float(s["captures"][i]),
                 "episode_steps": steps,
             })  # fmt: skip
