@@ -118,6 +118,10 @@ def _moment(moment, batch_shape: torch.Size) -> torch.Tensor:
         ) from None
 
 
+def _cpu(x):
+    return x.cpu() if torch.is_tensor(x) else x
+
+
 def _a_min(model: LayerModel, z_src: float, z_rec: float) -> float:
     a = reflected_path_min(model, z_src, z_rec)
     if a < 1e-3:
@@ -392,9 +396,12 @@ class FieldTable:
             xy = xy.to(torch.float64)
         if not bool(torch.isfinite(xy).all()):
             raise ValueError("src_xy contains NaN or inf")
+        # the table lives on the CPU (float64 splines); results go back to the caller's device
+        device = xy.device
+        xy = xy.cpu()
         batch = xy.shape[:-1]
-        p_hat = _dipole_direction(heading, batch).reshape(-1, 3)
-        mom = _moment(moment, batch).reshape(-1, 1)
+        p_hat = _dipole_direction(_cpu(heading), batch).reshape(-1, 3)
+        mom = _moment(_cpu(moment), batch).reshape(-1, 1)
         flat = xy.reshape(-1, 2)
         n_rec = self.rec.shape[0]
         step = max(1, self.CHUNK_PAIRS // n_rec)
@@ -406,4 +413,4 @@ class FieldTable:
             for i in range(0, flat.shape[0], step)
         ]
         out = torch.cat(parts, 0) if parts else torch.empty(0, n_rec, 3, dtype=torch.complex128)
-        return out.reshape(*batch, n_rec, 3)
+        return out.reshape(*batch, n_rec, 3).to(device)
