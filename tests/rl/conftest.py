@@ -30,7 +30,8 @@ def train_kwargs(cfg, out_dir, **extra) -> dict:
     kw = dict(algorithm=algo, env_cfg=env, epochs=t.epochs, num_envs=t.num_envs,
               steps_per_epoch=t.steps_per_epoch, steps_per_batch=t.steps_per_batch,
               eval_every=t.eval_every, eval_episodes=e.episodes, eval_seed=e.seed,
-              eval_horizon=e.max_steps, figure_every=0, seed=int(cfg.seed), out_dir=out_dir)
+              eval_horizon=e.max_steps, figure_every=0, seed=int(cfg.seed), out_dir=out_dir,
+              warmup_policy=t.warmup_policy, warmup_noise=t.warmup_noise)
     kw.update(extra)
     return kw
 

@@ -109,3 +109,13 @@ def test_bad_input_is_one_line_naming_the_key(tmp_path):
     with pytest.raises(ConfigError, match=r"does not match this run .*hidden"):
         train(**train_kwargs(quick("algorithm.hidden=32"), tmp_path / "h",
                              resume=tmp_path / "m" / CHECKPOINT))  # fmt: skip
+
+
+def test_heuristic_warmup_runs_and_is_off_policy_only(tmp_path):
+    cfg = quick("train.epochs=1", "train.eval_every=0", "train.warmup_policy=heuristic",
+                "algorithm.warmup_frames=200")  # fmt: skip
+    train(**train_kwargs(cfg, tmp_path))
+    state = load_checkpoint(tmp_path / CHECKPOINT)
+    assert state["learner"]["counters"]["frames"] == 200
+    with pytest.raises(ConfigError, match=r"train.warmup_policy=heuristic needs an off-policy"):
+        train(**train_kwargs(quick("algorithm=ppo", "train.warmup_policy=heuristic"), tmp_path))
