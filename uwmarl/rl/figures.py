@@ -97,7 +97,8 @@ def fig7(runs: dict, *, last: int = 50, key: str = "train/team_reward") -> Figur
                capsize=4, color=["C0", "C1", "C2", "C3", "C4"][: len(names)])  # fmt: skip
         ax.set_xticks(x, names)
         n = min(v["epochs"] for v in s.values()) if s else 0
-        ax.set_title(f"Fig 7: {title} of total reward, last {n} epochs")
+        ax.set_title(f"Fig 7: {title} of total reward\n(last {n} epochs, 95 % CI over seeds)",
+                     fontsize=10)
         ax.grid(alpha=0.3, axis="y")
     fig.tight_layout()
     return fig
