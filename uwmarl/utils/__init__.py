@@ -1,5 +1,6 @@
 """Small shared helpers: atomic, verified file I/O and user-facing errors."""
 
+from uwmarl.utils.errors import ConfigError
 from uwmarl.utils.io import (
     atomic_torch_save,
     atomic_write_bytes,
@@ -7,7 +8,6 @@ from uwmarl.utils.io import (
     file_sha256,
     load_verified,
 )
-from uwmarl.utils.errors import ConfigError
 
 __all__ = [
     "ConfigError",
