@@ -21,7 +21,7 @@ from uwmarl.cli._hydra import cli, run_dir
 from uwmarl.config import to_object
 from uwmarl.envs import AUVTrackingEnv
 from uwmarl.rl.config import AlgorithmConfig
-from uwmarl.rl.evaluate import REFERENCE_POLICIES, episode_rows, eval_env_config
+from uwmarl.rl.evaluate import REFERENCE_POLICIES, eval_env_config, seeded_episode_rows
 from uwmarl.rl.metrics import summarise
 from uwmarl.rl.registry import build_learner
 from uwmarl.rl.train import load_checkpoint, spec_sizes
@@ -68,11 +68,8 @@ def task(cfg: DictConfig) -> None:
     if ecfg.seeds < 1 or ecfg.episodes < 1:
         raise ConfigError("eval.seeds and eval.episodes must be >= 1")
     horizon = ecfg.max_steps or env_cfg.max_steps
-    rows, first = [], None
-    for k in range(ecfg.seeds):
-        r, td = episode_rows(env, policy, horizon=horizon, seed=ecfg.seed + k)
-        rows += r
-        first = td if first is None else first
+    rows, first = seeded_episode_rows(env, policy, horizon=horizon, seed=ecfg.seed,
+                                      seeds=ecfg.seeds)
     out = run_dir()
     metrics = {"policy": label, "n_agents": env.n_agents, "seeds": ecfg.seeds,
                "horizon_steps": horizon, **summarise(rows)}  # fmt: skip

@@ -77,20 +77,11 @@ def policy_checkpoint(cfg: DictConfig, out: Path) -> str:
     pipe = to_object(cfg.pipeline)
     if pipe.policy_checkpoint:
         return str(pipe.policy_checkpoint)
-    from uwmarl.rl.registry import resolve_n_agents
-    from uwmarl.rl.train import train
+    from uwmarl.rl.train import train_from_config
 
-    algo, env_cfg = to_object(cfg.algorithm), to_object(cfg.env)
-    tcfg, ecfg = to_object(cfg.train), to_object(cfg.eval)
-    n = resolve_n_agents(algo.name, algo.n_agents, env_cfg.n_agents)
-    row = train(
-        algorithm=algo, env_cfg=dataclasses.replace(env_cfg, n_agents=n), epochs=tcfg.epochs,
-        num_envs=tcfg.num_envs, steps_per_epoch=tcfg.steps_per_epoch,
-        steps_per_batch=tcfg.steps_per_batch, eval_every=tcfg.eval_every,
-        eval_episodes=ecfg.episodes, eval_seed=ecfg.seed, eval_horizon=ecfg.max_steps,
-        figure_every=tcfg.figure_every, seed=int(cfg.seed), warmup_policy=tcfg.warmup_policy,
-        warmup_noise=tcfg.warmup_noise, out_dir=out, progress=tcfg.progress,
-    )  # fmt: skip
+    algo = to_object(cfg.algorithm)
+    row = train_from_config(algo, to_object(cfg.env), to_object(cfg.train), to_object(cfg.eval),
+                            seed=int(cfg.seed), out_dir=out)
     atomic_write_json(out / "metrics.json", {"algorithm": algo.name, **row})
     return str(out / "checkpoint.pt")
 
@@ -133,14 +124,10 @@ def evaluate(policy_ckpt: str, env_cfg, *, episodes: int, seeds: int, seed: int,
 
 
 def _episodes(env, policy, *, seeds: int, seed: int, horizon: int):
-    from uwmarl.rl.evaluate import episode_rows
+    from uwmarl.rl.evaluate import seeded_episode_rows
     from uwmarl.rl.metrics import summarise
 
-    rows, first = [], None
-    for k in range(seeds):
-        r, td = episode_rows(env, policy, horizon=horizon, seed=seed + k)
-        rows += r
-        first = td if first is None else first
+    rows, first = seeded_episode_rows(env, policy, horizon=horizon, seed=seed, seeds=seeds)
     return summarise(rows), first, env
 
 

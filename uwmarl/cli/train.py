@@ -20,7 +20,7 @@ from omegaconf import DictConfig
 from uwmarl.cli._hydra import cli, run_dir
 from uwmarl.config import to_object
 from uwmarl.rl.registry import resolve_n_agents
-from uwmarl.rl.train import train
+from uwmarl.rl.train import train_from_config
 from uwmarl.utils import ConfigError
 from uwmarl.utils.io import atomic_write_json
 
@@ -57,14 +57,8 @@ def task(cfg: DictConfig) -> None:
                                          "resume": cfg.resume, "hparams": hp})
     if cfg.resume is not None and not str(cfg.resume).strip():
         raise ConfigError("resume= is empty; give the PATH of a checkpoint.pt")
-    row = train(
-        algorithm=algo, env_cfg=env_cfg, epochs=tcfg.epochs, num_envs=tcfg.num_envs,
-        steps_per_epoch=tcfg.steps_per_epoch, steps_per_batch=tcfg.steps_per_batch,
-        eval_every=tcfg.eval_every, eval_episodes=ecfg.episodes, eval_seed=ecfg.seed,
-        eval_horizon=ecfg.max_steps, figure_every=tcfg.figure_every, seed=int(cfg.seed),
-        warmup_policy=tcfg.warmup_policy, warmup_noise=tcfg.warmup_noise,
-        out_dir=out, resume=cfg.resume, logger=logger, progress=tcfg.progress,
-    )  # fmt: skip
+    row = train_from_config(algo, env_cfg, tcfg, ecfg, seed=int(cfg.seed), out_dir=out,
+                            resume=cfg.resume, logger=logger)
     atomic_write_json(out / "metrics.json", {"algorithm": algo.name, "seed": int(cfg.seed), **row})
     print(f"{algo.name}: {row['epoch']} epochs, {row['frames']} frames, {row['updates']} updates; "
           f"train team reward {row.get('train/team_reward', float('nan')):.4g}, "

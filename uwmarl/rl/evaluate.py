@@ -66,6 +66,17 @@ def run_episodes(env: AUVTrackingEnv, policy, *, horizon: int, seed: int):
     return summarise(rows), td
 
 
+def seeded_episode_rows(env: AUVTrackingEnv, policy, *, horizon: int, seed: int, seeds: int):
+    """:func:`episode_rows` for ``seeds`` consecutive seeds from ``seed``: (all rows, the first
+    seed's rollout)."""
+    rows, first = [], None
+    for k in range(seeds):
+        r, td = episode_rows(env, policy, horizon=horizon, seed=seed + k)
+        rows += r
+        first = td if first is None else first
+    return rows, first
+
+
 def episode_rows(env: AUVTrackingEnv, policy, *, horizon: int, seed: int):
     """As :func:`run_episodes`, but the per-episode metric rows instead of their means."""
     env.set_seed(seed)

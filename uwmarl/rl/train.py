@@ -215,3 +215,21 @@ def train(
     if bar is not None:
         bar.close()
     return row
+
+
+def train_from_config(algorithm, env_cfg, train_cfg, eval_cfg, *, seed: int, out_dir, resume=None,
+                      logger=None) -> dict:
+    """:func:`train` with the ``algorithm`` / ``env`` / ``train`` / ``eval`` config objects (the
+    entry points' one mapping from config to arguments); the AUV count is resolved here."""
+    from uwmarl.rl.registry import resolve_n_agents
+
+    n = resolve_n_agents(algorithm.name, algorithm.n_agents, env_cfg.n_agents)
+    return train(
+        algorithm=algorithm, env_cfg=dataclasses.replace(env_cfg, n_agents=n),
+        epochs=train_cfg.epochs, num_envs=train_cfg.num_envs,
+        steps_per_epoch=train_cfg.steps_per_epoch, steps_per_batch=train_cfg.steps_per_batch,
+        eval_every=train_cfg.eval_every, eval_episodes=eval_cfg.episodes, eval_seed=eval_cfg.seed,
+        eval_horizon=eval_cfg.max_steps, figure_every=train_cfg.figure_every, seed=seed,
+        warmup_policy=train_cfg.warmup_policy, warmup_noise=train_cfg.warmup_noise,
+        out_dir=out_dir, resume=resume, logger=logger, progress=train_cfg.progress,
+    )  # fmt: skip
