@@ -13,7 +13,7 @@
 Writes ``metrics.json`` (flat: ``localizer/...``, ``fused/...``, ``truth/...``,
 ``heuristic_fused/...``) and ``trajectory.png`` (the fused episode, as Fig 8) into the run folder.
 
-    uwmarl-pipeline                                  # ~45 min on 2 CPU cores
+    uwmarl-pipeline                                  # ~30-45 min on 2 CPU cores
     uwmarl-pipeline profile=quick                    # smoke run, ~1 min
     uwmarl-pipeline pipeline.localizer_checkpoint=PATH pipeline.policy_checkpoint=PATH
 """
