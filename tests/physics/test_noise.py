@@ -75,3 +75,12 @@ def test_weights_and_misfit():
     np.testing.assert_allclose(misfit(d1, d1 * 1.1, data_weights(d1, 0.1, 1e-30)).item(), 1.0)
     with pytest.raises(ValueError, match="floor"):
         data_weights(d, 0.1, 0.0)
+
+
+def test_weights_accept_a_floor_per_sample():
+    d = torch.tensor([[1e-9, 2e-9], [1e-12, 3e-12]], dtype=torch.float64)
+    floor = torch.tensor([[1e-12], [1e-15]], dtype=torch.float64)
+    w = data_weights(d, 0.1, floor)
+    np.testing.assert_allclose(w.numpy(), 1 / (np.abs(d.numpy()) * 0.1 + floor.numpy()))
+    with pytest.raises(ValueError, match="floor"):
+        data_weights(d, 0.1, torch.tensor([[1e-12], [0.0]], dtype=torch.float64))

@@ -23,7 +23,7 @@ from collections.abc import Callable
 
 import torch
 
-from uwmarl.physics import data_vector
+from uwmarl.physics import data_vector, data_weights
 
 Forward = Callable[[torch.Tensor], torch.Tensor]
 
@@ -84,10 +84,10 @@ def weights(d: torch.Tensor, *, rel_err: float, floor_v_per_m: float) -> torch.T
     ``eta_m`` is per sample: the instrument floor, or ``REL_FLOOR`` times the sample's largest
     datum times ``r_i`` if that is larger (the field spans decades between samples, so one
     constant cannot be a lower bound for all). Same as :func:`uwmarl.physics.data_weights` with a
-    per-sample floor.
+    per-sample floor (which it calls).
     """
     eta_m = (REL_FLOOR * rel_err * d.abs().amax(-1, keepdim=True)).clamp_min(floor_v_per_m)
-    return 1.0 / (d.abs() * rel_err + eta_m)
+    return data_weights(d, rel_err, eta_m)
 
 
 def invert(

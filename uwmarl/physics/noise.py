@@ -65,17 +65,21 @@ def data_vector(field: torch.Tensor) -> torch.Tensor:
     return torch.cat([flat.real, flat.imag], -1)
 
 
-def data_weights(d: torch.Tensor, rel_err: float, floor: float) -> torch.Tensor:
+def data_weights(d: torch.Tensor, rel_err: float, floor) -> torch.Tensor:
     r"""Eq 17: :math:`W_d = \mathrm{diag}(1 / (|d_i| r_i + \eta_m))`, returned as its diagonal.
 
     ``rel_err`` is the estimated relative error of each datum (``eta`` for eq 16 noise) and
     ``floor`` (:math:`\eta_m`, V/m) the noise lower bound that stops the inversion from
-    over-weighting low-amplitude data. ``floor > 0`` is required (otherwise a zero datum has
-    infinite weight).
+    over-weighting low-amplitude data: a number, or a tensor broadcastable to ``d`` (e.g. one
+    floor per sample, ``(..., 1)``, when the field spans decades between samples). ``floor > 0``
+    is required (otherwise a zero datum has infinite weight).
     """
     if not rel_err >= 0:
         raise ValueError(f"rel_err must be >= 0, got {rel_err!r}")
-    if not floor > 0:
+    if torch.is_tensor(floor):
+        if not bool((floor > 0).all()):
+            raise ValueError("floor (eta_m) must be > 0 everywhere")
+    elif not floor > 0:
         raise ValueError(f"floor (eta_m) must be > 0, got {floor!r}")
     return 1.0 / (d.abs() * rel_err + floor)
 
