@@ -260,9 +260,10 @@ def hed_field(
 class FieldTable:
     """Fast path: fields of sources at one depth against a fixed receiver array.
 
-    Built once (lagged convolution of the reflected kernels on a log-offset lattice, then a cubic
-    spline in ln r of each transform, scaled by ``(r^2 + a^2)^(p/2)`` to flatten its range); each
-    call evaluates the spline and the closed-form direct wave for every source-receiver pair.
+    Built once per receiver depth: the three offset functions (reflected part by lagged
+    convolution on a log-offset lattice, plus the closed-form direct wave) are tabulated and fitted
+    by a cubic spline in ln r, scaled by ``(r^2 + a^2)^(p/2)`` to flatten their range. Each call
+    evaluates the spline and the angular assembly for every source-receiver pair.
 
     Args:
         rec: (R, 3) receiver positions in m (in the water layer).
@@ -296,7 +297,6 @@ class FieldTable:
         _check_in_water("rec", self.rec[:, 2], self.model)
         self.r_max = _finite_positive("r_max", r_max)
         z_unique, self._rec_group = torch.unique(self.rec[:, 2], return_inverse=True)
-        self.delta = delta
         coef, u0, scale_a = [], [], []
         for zr in z_unique.tolist():
             a = _a_min(self.model, self.source_depth, zr)
