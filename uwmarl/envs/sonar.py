@@ -47,6 +47,14 @@ def ambient_noise_db(f_khz: float, shipping: float, wind_mps: float) -> float:
     return 10.0 * math.log10(sum(10.0 ** (c / 10.0) for c in comps.values()))
 
 
+def _echo_budget_db(
+    source_level_db: float, target_strength_db: float, noise_db: float, directivity_db: float,
+    threshold_db: float,
+) -> float:
+    """The range-independent part of eq 6: SL + TS - NL + DI - DT (dB)."""
+    return source_level_db + target_strength_db - noise_db + directivity_db - threshold_db
+
+
 def echo_margin_db(
     range_m: Tensor,
     *,
@@ -59,7 +67,8 @@ def echo_margin_db(
 ) -> Tensor:
     """Eq 6: EM = SL - 2 TL(f, d) + TS - NL + DI - DT (dB); the echo is detected when EM >= 0."""
     tl = transmission_loss_db(range_m, f_khz)
-    budget = source_level_db + target_strength_db - noise_db + directivity_db - threshold_db
+    budget = _echo_budget_db(source_level_db, target_strength_db, noise_db, directivity_db,
+                             threshold_db)
     return budget - 2.0 * tl
 
 
@@ -75,7 +84,7 @@ def range_for_loss_m(tl_db: float, f_khz: float) -> float:
     lo, hi = 1.0, 1.0e6
     for _ in range(200):
         mid = math.sqrt(lo * hi)
-        tl = 20.0 * math.log10(mid) + mid * thorp_absorption_db_per_km(f_khz) * 1e-3
+        tl = float(transmission_loss_db(torch.tensor(mid, dtype=torch.float64), f_khz))
         lo, hi = (mid, hi) if tl < tl_db else (lo, mid)
     return math.sqrt(lo * hi)
 
@@ -90,7 +99,8 @@ def detection_range_m(
     threshold_db: float,
 ) -> float:
     """Range (m) where the echo margin of eq 6 is 0."""
-    two_tl = source_level_db + target_strength_db - noise_db + directivity_db - threshold_db
+    two_tl = _echo_budget_db(source_level_db, target_strength_db, noise_db, directivity_db,
+                             threshold_db)
     return range_for_loss_m(two_tl / 2.0, f_khz)
 
 
