@@ -232,16 +232,7 @@ class AUVTrackingEnv(EnvBase):
         site = tuple(float(v) for v in self.config.site_m)
         sensors = tracking_sensors(site, loc.n_lines, loc.sensors_per_line, ph.depth_m[1])
         if field_fn is None:
-            field_fn = hed_field_fn(
-                sensors,
-                source_depth_m=ph.source_depth_m,
-                freq_hz=ph.freq_hz,
-                depth_m=ph.depth_m,
-                conductivity_s_per_m=ph.conductivity_s_per_m,
-                moment_am=ph.moment_am,
-                heading_rad=ph.heading_rad,
-                r_max_m=1.5 * self.diagonal,
-            )
+            field_fn = hed_field_fn(sensors, ph, r_max_m=1.5 * self.diagonal)
         if noise_fn is None:
             noise_fn = eq16_noise_fn(loc.noise_floor_v_per_m)
         if estimator is None:

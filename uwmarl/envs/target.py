@@ -402,34 +402,19 @@ def tracking_sensors(
                             line_y_m=None, seafloor_m=depth_m)
 
 
-def hed_field_fn(
-    sensors_xyz: Tensor,
-    *,
-    source_depth_m: float,
-    freq_hz: float,
-    depth_m: list[float],
-    conductivity_s_per_m: list[float],
-    moment_am: float,
-    heading_rad: float,
-    r_max_m: float,
-) -> FieldFn:
+def hed_field_fn(sensors_xyz: Tensor, physics, *, r_max_m: float) -> FieldFn:
     """The fast tabulated HED field of the physics stage at fixed sensors (imported lazily).
 
+    ``physics`` is a :class:`uwmarl.config.PhysicsConfig` (its ``field_kwargs`` validates it);
     ``r_max_m`` is the largest source-sensor offset to tabulate (the site diagonal suffices).
     """
     from uwmarl.physics import FieldTable  # the physics stage; heavy, so only when used
 
-    table = FieldTable(
-        sensors_xyz,
-        source_depth=source_depth_m,
-        freq=freq_hz,
-        depth=list(depth_m),
-        conductivity=list(conductivity_s_per_m),
-        r_max=r_max_m,
-    )
+    table = FieldTable(sensors_xyz, source_depth=physics.source_depth_m, r_max=r_max_m,
+                       **physics.field_kwargs())
 
     def field(src_xy: Tensor) -> Tensor:
-        return table(src_xy, moment=moment_am, heading=heading_rad)
+        return table(src_xy, moment=physics.moment_am, heading=physics.heading_rad)
 
     return field
 
