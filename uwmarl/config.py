@@ -104,6 +104,10 @@ class DataConfig:
     ``uwmarl.localization.features``)."""
     resample_noise: bool = True
     """Draw fresh eq 16 noise for the training split every epoch (val / test noise is fixed)."""
+    resample_positions: bool = False
+    """Draw ``n_train`` fresh target positions (and nuisances) for every epoch after the first,
+    from per-epoch streams of ``seed`` (a simulator is an unlimited data source; the forward
+    model costs ~1 s per 100k positions); false: one fixed training set, as in the paper."""
     heading_range_rad: list[float] | None = None
     """Nuisance: dipole heading drawn uniformly from [lo, hi] rad per sample; ``None`` = fixed
     ``physics.heading_rad``."""

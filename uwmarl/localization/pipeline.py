@@ -15,7 +15,13 @@ from pathlib import Path
 import torch
 from torch import nn
 
-from uwmarl.localization.dataset import DatasetSpec, load_split, noisy_field, stream_seed
+from uwmarl.localization.dataset import (
+    DatasetSpec,
+    generate_split,
+    load_split,
+    noisy_field,
+    stream_seed,
+)
 from uwmarl.localization.evaluate import (
     classification_metrics,
     error_stats,
@@ -48,6 +54,7 @@ class DataPlan:
     representation: str
     resample_noise: bool
     cache_dir: str | None
+    resample_positions: bool = False
 
     @classmethod
     def from_config(cls, data: object, physics: object) -> DataPlan:
@@ -61,6 +68,7 @@ class DataPlan:
             noise_floor_v_per_m=float(data.noise_floor_v_per_m),
             representation=str(data.representation),
             resample_noise=bool(data.resample_noise),
+            resample_positions=bool(data.resample_positions),
             cache_dir=data.cache_dir,
         )
         if plan.noise_eta < 0:
@@ -80,6 +88,12 @@ class DataPlan:
         n = {"train": self.n_train, "val": self.n_val, "test": self.n_test}[name]
         return load_split(self.spec, split=name, n=n, seed=self.seed, cache_dir=self.cache_dir,
                           progress=progress)
+
+    def fresh_train(self, epoch: int, *, progress: bool = False) -> dict[str, torch.Tensor]:
+        """Epoch ``epoch``'s own clean training split (``resample_positions``; not cached)."""
+        seed = stream_seed(self.seed, "train", "positions", epoch)
+        return generate_split(self.spec, split="train", n=self.n_train, seed=seed,
+                              progress=progress)
 
     def noisy(self, clean: dict[str, torch.Tensor], name: str, *extra: int) -> torch.Tensor:
         """Noisy field of a split; ``extra`` (e.g. the epoch) selects another noise stream."""
@@ -142,17 +156,22 @@ def train_run(
     x_fixed = plan.inputs(plan.noisy(clean["train"], "train"))
     model.norm.fit(x_fixed)
 
-    def train_inputs(epoch: int) -> torch.Tensor:
-        if not plan.resample_noise or epoch == 1:
-            return x_fixed
-        return plan.inputs(plan.noisy(clean["train"], "train", epoch))
+    def train_data(epoch: int) -> tuple[torch.Tensor, torch.Tensor]:
+        split = clean["train"]
+        if epoch == 1 or not (plan.resample_noise or plan.resample_positions):
+            x = x_fixed
+        elif plan.resample_positions:
+            split = plan.fresh_train(epoch)
+            x = plan.inputs(plan.noisy(split, "train", epoch))
+        else:
+            x = plan.inputs(plan.noisy(split, "train", epoch))
+        return x, split["label"]
 
     x_val = plan.inputs(plan.noisy(clean["val"], "val"))
     t1 = time.perf_counter()
     history = train(
         model,
-        train_inputs=train_inputs,
-        train_labels=clean["train"]["label"],
+        train_data=train_data,
         val_inputs=x_val,
         val_labels=clean["val"]["label"],
         seed=seed,

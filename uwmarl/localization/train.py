@@ -38,8 +38,7 @@ def lr_factor(schedule: str, step: int, total: int) -> float:
 def train(
     model: nn.Module,
     *,
-    train_inputs: Callable[[int], torch.Tensor],
-    train_labels: torch.Tensor,
+    train_data: Callable[[int], tuple[torch.Tensor, torch.Tensor]],
     val_inputs: torch.Tensor,
     val_labels: torch.Tensor,
     epochs: int,
@@ -56,9 +55,10 @@ def train(
 ) -> list[dict[str, float]]:
     """Train ``model`` in place; return the per-epoch history.
 
-    ``train_inputs(epoch)`` gives the training inputs ``(N, C, H, W)`` of that epoch (fresh noise
-    per epoch, or the same tensor); labels are int64 ``(N,)``. ``checkpoint_meta`` is stored in
-    every checkpoint next to the weights (model name, constructor arguments, input shape, grid).
+    ``train_data(epoch)`` gives that epoch's training inputs ``(N, C, H, W)`` and int64 labels
+    ``(N,)`` (fresh noise or fresh positions per epoch, or the same tensors; N fixed).
+    ``checkpoint_meta`` is stored in every checkpoint next to the weights (model name,
+    constructor arguments, input shape, grid).
     """
     if epochs < 1:
         raise ConfigError(f"localizer.epochs must be >= 1, got {epochs}")
@@ -71,6 +71,7 @@ def train(
     torch.manual_seed(seed)
     out_dir = Path(out_dir)
     opt = torch.optim.Adam(model.parameters(), lr=lr, eps=adam_eps, weight_decay=weight_decay)
+    x, train_labels = train_data(1)
     n = train_labels.numel()
     steps_per_epoch = math.ceil(n / batch_size)
     total = epochs * steps_per_epoch
@@ -84,7 +85,8 @@ def train(
     shuffle = torch.Generator().manual_seed(seed)
     for epoch in range(1, epochs + 1):
         t0 = time.perf_counter()
-        x = train_inputs(epoch)
+        if epoch > 1:
+            x, train_labels = train_data(epoch)
         model.train()
         perm = torch.randperm(n, generator=shuffle)
         loss_sum, correct = 0.0, 0
