@@ -28,6 +28,8 @@ BAD = [
     (dict(target=TargetConfig(speed_mps=3.5)), "env.target.speed_mps"),
     (dict(source=SourceConfig(kind="oracle")), "env.source.kind must be one of"),
     (dict(reward=RewardConfig(variant="dense")), "env.reward.variant"),
+    (dict(action_mode="delta"), "env.action_mode"),
+    (dict(residual_scale=0.0), "env.residual_scale must be > 0"),
     (dict(auv=AUVConfig(integrator="rk4")), "env.auv.integrator"),
     (dict(auv=AUVConfig(dt_s=0.0)), "env.auv.dt_s"),
     (dict(auv=AUVConfig(quadratic_damping=[1.0, -1.0, 1.0])), "env.auv.quadratic_damping[1]"),

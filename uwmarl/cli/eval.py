@@ -31,12 +31,17 @@ from uwmarl.utils.io import atomic_write_json
 
 def checkpoint_policy(path, env_cfg, num_envs: int):
     """(env, deterministic actor, algorithm name) for a training checkpoint, on ``env_cfg`` with the
-    checkpoint's AUV count. ConfigError if the observation layout differs from training."""
+    checkpoint's AUV count and action space. ConfigError if the observation layout differs from
+    training."""
     state = load_checkpoint(path)
-    n = state["env"]["n_agents"]
-    env = AUVTrackingEnv(eval_env_config(env_cfg, n_agents=n), num_envs=num_envs)
-    obs_dim, action_spec = spec_sizes(env)
     trained = state["env"]
+    n = trained["n_agents"]
+    env = AUVTrackingEnv(
+        eval_env_config(env_cfg, n_agents=n, action_mode=trained.get("action_mode", "direct"),
+                        residual_scale=trained.get("residual_scale")),
+        num_envs=num_envs,
+    )
+    obs_dim, action_spec = spec_sizes(env)
     want = 10 + 3 * (n - 1) + 4 * len(trained["obstacles_m"])
     if obs_dim != want:
         raise ConfigError(

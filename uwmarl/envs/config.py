@@ -237,6 +237,13 @@ class EnvConfig:
     """Contact with an obstacle or a team-mate ends the episode."""
     terminate_on_exit: bool = True
     """Leaving the site ends the episode (else the AUV is held at the boundary)."""
+    action_mode: str = "direct"
+    """``direct``: the action is (surge force, yaw moment) / max. ``residual``: the action is a
+    correction to the scripted tracker's (``uwmarl.envs.HeuristicTracker`` on the same
+    observation): applied = clip(heuristic + ``residual_scale`` * action, -1, 1), so a zero action
+    reproduces the tracker (residual policy learning)."""
+    residual_scale: float = 0.5
+    """``action_mode=residual``: weight of the learned correction."""
     auv: AUVConfig = field(default_factory=AUVConfig)
     """Vehicle dynamics and limits."""
     sonar: SonarConfig = field(default_factory=SonarConfig)

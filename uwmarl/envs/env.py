@@ -25,6 +25,7 @@ Spec tree (B envs, N agents, K obstacles; ``D_obs = 10 + 3 (N-1) + 4 K``,
         target_position     float32 (B, 2)  m, true
         target_estimate     float32 (B, 2)  m, what the AUVs were told
     action_spec       agents.action  float32 (B, N, 2) in [-1, 1]: (surge force, yaw moment) / max
+                      (``action_mode=residual``: a correction to the scripted tracker's action)
     reward_spec       agents.reward  float32 (B, N, 1)
     done_spec         done, terminated, truncated         bool (B, 1)
                       agents.{done, terminated, truncated} bool (B, N, 1)  (copies of the root)
@@ -61,6 +62,7 @@ from torchrl.envs import EnvBase
 
 from uwmarl.envs import dynamics, graph, reward, scenario, sonar
 from uwmarl.envs.config import EnvConfig
+from uwmarl.envs.heuristic import HeuristicTracker
 from uwmarl.envs.target import (
     ESTIMATORS,
     TARGET_MOTIONS,
@@ -214,6 +216,9 @@ class AUVTrackingEnv(EnvBase):
         self._static_state = torch.cat(
             [(self.centres - self.site_centre) / self.half, (self.radii / self.half)[:, None]], -1
         ).reshape(-1)
+
+        # residual action mode: the scripted tracker's action on the same observation is the base
+        self._base_policy = HeuristicTracker(self) if cfg.action_mode == "residual" else None
 
         self._make_specs()
         self._alloc_state()
@@ -597,7 +602,11 @@ class AUVTrackingEnv(EnvBase):
                 f"got {tuple(action.shape)}"
             )
         a = cfg.auv
-        u = action.to(torch.float32).clamp(-1.0, 1.0) * self.tau_scale
+        action = action.to(torch.float32).clamp(-1.0, 1.0)
+        if self._base_policy is not None:  # action_mode=residual
+            base = self._base_policy.act(tensordict.get(("agents", "observation")))
+            action = (base + cfg.residual_scale * action).clamp(-1.0, 1.0)
+        u = action * self.tau_scale
         tau = torch.stack([u[..., 0], torch.zeros_like(u[..., 0]), u[..., 1]], -1)
         eta, nu = self._eta, self._nu
         for _ in range(a.n_substeps):

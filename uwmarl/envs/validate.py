@@ -13,6 +13,7 @@ from uwmarl.envs.target import ESTIMATORS, TARGET_MOTIONS, TARGET_SOURCES
 from uwmarl.utils import ConfigError
 
 MAX_AGENTS = 8
+ACTION_MODES = ("direct", "residual")
 INTEGRATORS = ("euler", "semi_implicit")
 
 
@@ -79,6 +80,9 @@ def validate_env_config(
     for key in ("safe_distance_m", "target_distance_m"):
         _positive(key, getattr(cfg, key))
     _nonneg("respawn_min_dist_m", cfg.respawn_min_dist_m)
+    if cfg.action_mode not in ACTION_MODES:
+        _fail("action_mode", f"= {cfg.action_mode!r}; choose from {list(ACTION_MODES)}")
+    _positive("residual_scale", cfg.residual_scale)
     _positive("start_spacing_m", cfg.start_spacing_m)
     lo, hi = _vec("target_start_range_m", cfg.target_start_range_m, 2)
     if not 0 <= lo <= hi:

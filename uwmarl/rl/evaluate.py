@@ -19,9 +19,14 @@ from uwmarl.rl.metrics import EpisodeStats, summarise
 from uwmarl.rl.nets import ACTION
 
 
-def eval_env_config(env_cfg, *, n_agents: int):
-    """The evaluation variant of an env config: N AUVs, no target respawn."""
-    return dataclasses.replace(env_cfg, n_agents=n_agents, capture_reset=False)
+def eval_env_config(env_cfg, *, n_agents: int, action_mode: str = "direct",
+                    residual_scale: float | None = None):
+    """The evaluation variant of an env config: N AUVs, no target respawn, and the action space of
+    the policy under test (a checkpoint's own ``action_mode`` / ``residual_scale``; ``direct`` for
+    the reference policies, which output forces themselves)."""
+    scale = env_cfg.residual_scale if residual_scale is None else residual_scale
+    return dataclasses.replace(env_cfg, n_agents=n_agents, capture_reset=False,
+                               action_mode=action_mode, residual_scale=scale)
 
 
 class RandomPolicy:

@@ -115,6 +115,9 @@ def train(
     n = env.n_agents
     learner = build_learner(algorithm, obs_dim=obs_dim, action_spec=action_spec, n_agents=n)
     if warmup_policy == "heuristic":
+        if env_cfg.action_mode == "residual":
+            raise ConfigError("train.warmup_policy=heuristic with env.action_mode=residual: the "
+                              "residual env already acts as the tracker, use random")
         if not hasattr(learner, "warmup_policy"):
             raise ConfigError(f"train.warmup_policy=heuristic needs an off-policy algorithm, "
                               f"not {algorithm.name}")  # fmt: skip
@@ -136,7 +139,8 @@ def train(
         if start >= epochs:
             raise ConfigError(f"checkpoint {resume} already holds {start} epochs "
                               f"(train.epochs={epochs}); raise train.epochs")  # fmt: skip
-    eval_env = AUVTrackingEnv(eval_env_config(env_cfg, n_agents=n), num_envs=eval_episodes,
+    eval_cfg = eval_env_config(env_cfg, n_agents=n, action_mode=env_cfg.action_mode)
+    eval_env = AUVTrackingEnv(eval_cfg, num_envs=eval_episodes,
                               seed=eval_seed) if eval_every else None  # fmt: skip
     horizon = eval_horizon or env_cfg.max_steps
     frames_per_epoch = num_envs * steps_per_epoch
