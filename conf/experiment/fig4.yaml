@@ -1,6 +1,7 @@
 # @package _global_
 # Fig 4: CNN with batch sizes 1-4 at equal epochs. One optimiser step per 1-4 samples is slow on a
-# CPU, so this ablation trains on a 5000-sample set with the paper's constant learning rate.
+# CPU, so this ablation trains on a 5000-sample set with the paper's constant learning rate
+# (Table I: 3e-4; the 3e-3 of the 256-sample recipe is for 64-256x fewer steps per epoch).
 #   uwmarl-localize -m +experiment=fig4
 data:
   n_train: 5000
@@ -8,6 +9,7 @@ data:
   n_test: 2000
 localizer:
   epochs: 20
+  lr: 3.0e-4
   lr_schedule: constant
   n_inversion: 0
 hydra:

@@ -45,6 +45,7 @@ def test_eval_checkpoint_and_reference_policies(tiny_checkpoint, tmp_path, monke
                   "time_to_contact_s", "collisions", "connected", "lambda2", "captures"):
             assert k in m
         assert 0.0 <= m["track_ratio_all"] <= m["track_ratio"] <= 1.0
+        assert m["track_ratio_ci95"] >= 0.0 and m["team_reward_ci95"] >= 0.0  # over 4 episodes
         assert (out / "trajectory.png").stat().st_size > 1000
 
 

@@ -22,7 +22,7 @@ from uwmarl.config import to_object
 from uwmarl.envs import AUVTrackingEnv
 from uwmarl.rl.config import AlgorithmConfig
 from uwmarl.rl.evaluate import REFERENCE_POLICIES, eval_env_config, seeded_episode_rows
-from uwmarl.rl.metrics import summarise
+from uwmarl.rl.metrics import ci95, summarise
 from uwmarl.rl.registry import build_learner
 from uwmarl.rl.train import load_checkpoint, spec_sizes
 from uwmarl.utils import ConfigError
@@ -77,7 +77,7 @@ def task(cfg: DictConfig) -> None:
                                       seeds=ecfg.seeds)
     out = run_dir()
     metrics = {"policy": label, "n_agents": env.n_agents, "seeds": ecfg.seeds,
-               "horizon_steps": horizon, **summarise(rows)}  # fmt: skip
+               "horizon_steps": horizon, **summarise(rows), **ci95(rows)}  # fmt: skip
     metrics = {k: (None if isinstance(v, float) and v != v else v) for k, v in metrics.items()}
     atomic_write_json(out / "metrics.json", metrics)
     atomic_write_json(out / "episodes.json", [

@@ -12,12 +12,12 @@ from __future__ import annotations
 
 import io
 import json
-import math
 from pathlib import Path
 
 import numpy as np
 from matplotlib.figure import Figure
-from scipy import stats
+
+from uwmarl.rl.metrics import mean_ci
 
 ORDER = ("masac", "isac", "sac", "ppo")
 
@@ -33,17 +33,6 @@ def load_runs(root: str | Path) -> dict[str, list[list[dict]]]:
             continue
         runs.setdefault(meta["algorithm"], []).append(json.loads(h.read_text()))
     return runs
-
-
-def mean_ci(x: np.ndarray, axis: int = 0) -> tuple[np.ndarray, np.ndarray]:
-    """Mean and 95 % CI half-width (Student t) along ``axis``; half-width 0 for one sample."""
-    x = np.asarray(x, dtype=float)
-    n = x.shape[axis]
-    m = np.nanmean(x, axis=axis)
-    if n < 2:
-        return m, np.zeros_like(m)
-    half = stats.t.ppf(0.975, n - 1) * np.nanstd(x, axis=axis, ddof=1) / math.sqrt(n)
-    return m, half
 
 
 def _curves(histories: list[list[dict]], key: str) -> np.ndarray:

@@ -15,13 +15,17 @@ captures so far (B,). :class:`EpisodeStats` accumulates them per env and closes 
 * ``connected``: fraction of steps with lambda_2 > 0 (eqs 11-13: the link graph is connected;
   0 for N = 1); ``lambda2``: its mean algebraic connectivity (eq 24's r_C);
 * ``captures``: target arrivals per episode; ``episode_steps``: mean length.
+
+:func:`ci95` gives the 95 % confidence half-width (Student t over episodes) of each of them.
 """
 
 from __future__ import annotations
 
 import math
 
+import numpy as np
 import torch
+from scipy import stats
 from tensordict import TensorDictBase
 
 _SUMS = ("team", "within_any", "within_all", "dist", "connected", "lambda2", "collisions",
@@ -125,4 +129,25 @@ def summarise(rows: list[dict[str, float]]) -> dict[str, float]:
         vals = [r[k] for r in rows if not math.isnan(r[k])]
         out[k] = sum(vals) / len(vals) if vals else math.nan
     out["contact_rate"] = sum(not math.isnan(r["time_to_contact_s"]) for r in rows) / len(rows)
+    return out
+
+
+def mean_ci(x: np.ndarray, axis: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """Mean and 95 % CI half-width (Student t) along ``axis``; half-width 0 for one sample."""
+    x = np.asarray(x, dtype=float)
+    n = x.shape[axis]
+    m = np.nanmean(x, axis=axis)
+    if n < 2:
+        return m, np.zeros_like(m)
+    half = stats.t.ppf(0.975, n - 1) * np.nanstd(x, axis=axis, ddof=1) / math.sqrt(n)
+    return m, half
+
+
+def ci95(rows: list[dict[str, float]]) -> dict[str, float]:
+    """``<metric>_ci95``: the 95 % CI half-width of each :func:`summarise` mean over the episodes
+    (NaN entries skipped; NaN with fewer than two values)."""
+    out: dict[str, float] = {}
+    for k in rows[0] if rows else ():
+        vals = np.array([r[k] for r in rows if not math.isnan(r[k])], dtype=float)
+        out[f"{k}_ci95"] = float(mean_ci(vals)[1]) if vals.size > 1 else math.nan
     return out
