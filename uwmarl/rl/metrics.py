@@ -149,5 +149,8 @@ def ci95(rows: list[dict[str, float]]) -> dict[str, float]:
     out: dict[str, float] = {}
     for k in rows[0] if rows else ():
         vals = np.array([r[k] for r in rows if not math.isnan(r[k])], dtype=float)
-        out[f"{k}_ci95"] = float(mean_ci(vals)[1]) if vals.size > 1 else math.nan
+        if vals.size < 2:
+            out[f"{k}_ci95"] = math.nan
+        else:  # identical episodes give exactly 0, not a rounding residue
+            out[f"{k}_ci95"] = 0.0 if np.ptp(vals) == 0 else float(mean_ci(vals)[1])
     return out
