@@ -10,3 +10,6 @@ defaults:
   - override physics: shallow20m
   - override env: train
   - _self_
+# the tracking-site localizer recipe measured in README (Stage 1b: dense softmax head)
+localizer:
+  head: dense

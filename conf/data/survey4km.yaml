@@ -11,6 +11,7 @@ noise_eta: 0.1
 noise_floor_v_per_m: 0.0
 cell_m: 100.0        # 40 x 40 = 1600 label cells
 sampling: uniform
-n_train: 100000
+n_train: 100000       # per epoch: fresh positions every epoch (resample_positions)
+resample_positions: true
 n_val: 10000
 n_test: 10000

@@ -5,6 +5,7 @@
 #   uwmarl-localize -m +experiment=fig4
 data:
   n_train: 5000
+  resample_positions: false   # one fixed 5000-sample set, as in the paper
   n_val: 2000
   n_test: 2000
 localizer:

@@ -6,3 +6,4 @@ defaults:
   - override /physics: shallow20m
 localizer:
   epochs: 15          # 2500 cells but a short range: converges sooner than the 4 km site
+  head: dense         # the tracking-site recipe measured in README (separable: not measured here)

@@ -6,7 +6,8 @@ defaults:
 name: bp
 hidden: [256, 256]
 activation: tanh
-epochs: 30            # paper: 100; 30 at this learning rate fit a CPU budget (README)
+epochs: 60            # paper: 100; 60 of fresh positions at this learning rate fit a CPU budget (README)
+head: separable       # factorised softmax over columns x rows (README: +2.2 points at equal budget)
 batch_size: 256
 lr: 3.0e-3            # Table I: 3e-4; measured 10x faster here (README: learning-rate scan)
 adam_eps: 1.0e-8

@@ -9,7 +9,8 @@ kernels: [4, 4, 8, 8, 8]
 pool: [false, true, false, true, false]
 hidden: [256]
 activation: dsoft
-epochs: 30            # paper: 100; 30 at this learning rate fit a CPU budget (README)
+epochs: 60            # paper: 100; 60 of fresh positions at this learning rate fit a CPU budget (README)
+head: separable       # factorised softmax over columns x rows (README: +2.2 points at equal budget)
 batch_size: 256
 lr: 3.0e-3            # Table I: 3e-4; measured 10x faster here (README: learning-rate scan)
 adam_eps: 1.0e-8
