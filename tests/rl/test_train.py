@@ -109,6 +109,14 @@ def test_bad_input_is_one_line_naming_the_key(tmp_path):
     with pytest.raises(ConfigError, match=r"does not match this run .*hidden"):
         train(**train_kwargs(quick("algorithm.hidden=32"), tmp_path / "h",
                              resume=tmp_path / "m" / CHECKPOINT))  # fmt: skip
+    with pytest.raises(ConfigError, match=r"trained with env.action_mode=direct, this run has "
+                                          r"residual"):  # fmt: skip
+        train(**train_kwargs(quick("train.epochs=2", "env.action_mode=residual"), tmp_path / "r",
+                             resume=tmp_path / "m" / CHECKPOINT))  # fmt: skip
+    with pytest.raises(ConfigError, match=r"train.warmup_policy=heuristic with "
+                                          r"env.action_mode=residual"):  # fmt: skip
+        train(**train_kwargs(quick("env.action_mode=residual", "train.warmup_policy=heuristic"),
+                             tmp_path / "w"))  # fmt: skip
 
 
 def test_heuristic_warmup_runs_and_is_off_policy_only(tmp_path):

@@ -133,6 +133,10 @@ def train(
             diff = sorted(k for k in algo_dict if state["algorithm"].get(k) != algo_dict[k])
             raise ConfigError(f"checkpoint {resume} does not match this run "
                               f"(algorithm keys differ: {diff or ['n_agents']})")  # fmt: skip
+        trained_mode = state["env"].get("action_mode", "direct")
+        if trained_mode != env_cfg.action_mode:
+            raise ConfigError(f"checkpoint {resume} was trained with env.action_mode="
+                              f"{trained_mode}, this run has {env_cfg.action_mode}")  # fmt: skip
         learner.load_state_dict(state["learner"])
         torch.set_rng_state(state["rng"]["torch"])
         history, start = list(state["history"]), state["epoch"]
