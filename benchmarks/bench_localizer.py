@@ -9,7 +9,10 @@ does not depend on them). Rows:
   wall time per sample, batched over ``--inv-samples`` samples and one sample at a time;
 * the CNN's speed-up per sample over the inversion (batched inversion vs batch-1024 CNN).
 
-    python benchmarks/bench_localizer.py [--threads 1] [--inv-samples 32] [--out PATH]
+Every time is the best of ``--repeats`` runs (networks: of 200 / 20 passes), so that other jobs on
+a shared machine inflate neither side of the ratio.
+
+    python benchmarks/bench_localizer.py [--threads 1] [--inv-samples 32] [--repeats 3] [--out PATH]
 """
 
 from __future__ import annotations
@@ -43,6 +46,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--inv-samples", type=int, default=32)
+    ap.add_argument("--repeats", type=int, default=3, help="inversion runs (best is kept)")
     ap.add_argument("--out", default="outputs/bench/localizer.json")
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
@@ -58,24 +62,29 @@ def main() -> None:
         model = build_model(name, input_shape=plan.input_shape, n_classes=grid.n_classes,
                             grid_shape=(grid.ny, grid.nx), **model_kwargs(name, loc))
         model.norm.fit(x)
-        rows[f"{name}/latency_b1_ms"] = 1e3 * latency(model, x, batch_size=1, repeats=200)
+        rows[f"{name}/latency_b1_ms"] = 1e3 * latency(model, x, batch_size=1, repeats=200,
+                                                      best=True)
         rows[f"{name}/throughput_b1024_per_s"] = 1024 / latency(model, x, batch_size=1024,
-                                                                repeats=10)
+                                                                repeats=20, best=True)
         rows[f"{name}/parameters"] = sum(p.numel() for p in model.parameters())
     table = nominal_table(plan)
     n = args.inv_samples
     d = data_vector(noisy[:n])
     w = weights(d, rel_err=plan.noise_eta, floor_v_per_m=plan.noise_floor_v_per_m)
     m, h = test["moment"][:n, None], test["heading"][:n, None]
-    t0 = time.perf_counter()
-    xy, _ = invert(lambda p: table(p, moment=m, heading=h), d, w, site_m=plan.spec.site_m)
-    rows["inversion/time_per_sample_batched_s"] = (time.perf_counter() - t0) / n
+    batched, alone = [], []
     k = min(n, 4)
-    t0 = time.perf_counter()
-    for i in range(k):
-        invert(lambda p, i=i: table(p, moment=m[i : i + 1], heading=h[i : i + 1]),
-               d[i : i + 1], w[i : i + 1], site_m=plan.spec.site_m)
-    rows["inversion/time_per_sample_b1_s"] = (time.perf_counter() - t0) / k
+    for _ in range(max(args.repeats, 1)):
+        t0 = time.perf_counter()
+        xy, _ = invert(lambda p: table(p, moment=m, heading=h), d, w, site_m=plan.spec.site_m)
+        batched.append((time.perf_counter() - t0) / n)
+        t0 = time.perf_counter()
+        for i in range(k):
+            invert(lambda p, i=i: table(p, moment=m[i : i + 1], heading=h[i : i + 1]),
+                   d[i : i + 1], w[i : i + 1], site_m=plan.spec.site_m)
+        alone.append((time.perf_counter() - t0) / k)
+    rows["inversion/time_per_sample_batched_s"] = min(batched)
+    rows["inversion/time_per_sample_b1_s"] = min(alone)
     err = (xy - test["xy"][:n]).norm(dim=-1)
     rows["inversion/err_median_m"] = float(err.median())
     rows["cnn/speedup_vs_inversion_per_sample"] = (

@@ -67,8 +67,10 @@ def classification_metrics(
 
 
 @torch.no_grad()
-def latency(model: nn.Module, x: torch.Tensor, *, batch_size: int, repeats: int) -> float:
-    """Median wall time (s) of one forward pass on ``batch_size`` inputs taken from ``x``."""
+def latency(model: nn.Module, x: torch.Tensor, *, batch_size: int, repeats: int,
+            best: bool = False) -> float:
+    """Median (``best``: minimum) wall time (s) of one forward pass on ``batch_size`` inputs
+    taken from ``x``."""
     model.eval()
     xb = x[:batch_size]
     if xb.shape[0] < batch_size:  # tile a small test set up to the batch
@@ -79,4 +81,5 @@ def latency(model: nn.Module, x: torch.Tensor, *, batch_size: int, repeats: int)
         t0 = time.perf_counter()
         model(xb)
         times.append(time.perf_counter() - t0)
-    return float(torch.tensor(times).median())
+    t = torch.tensor(times)
+    return float(t.min() if best else t.median())
