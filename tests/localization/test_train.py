@@ -71,13 +71,25 @@ def test_two_seeded_runs_match_exactly(make_plan, tmp_path):
     assert a["test/accuracy"] == b["test/accuracy"]
 
 
-def test_fresh_positions_per_epoch_are_new_and_reproducible(make_plan, tmp_path):
+def test_fresh_positions_per_epoch_are_new_and_reproducible(make_plan, tmp_path, monkeypatch):
     plan = make_plan(None, n_train=200, n_val=50, n_test=50, resample_positions=True)
     first = plan.split("train", progress=False)
     e2, e2_again, e3 = plan.fresh_train(2), plan.fresh_train(2), plan.fresh_train(3)
     assert torch.equal(e2["xy"], e2_again["xy"]) and torch.equal(e2["field"], e2_again["field"])
     assert not torch.equal(e2["xy"], first["xy"]) and not torch.equal(e2["xy"], e3["xy"])
     assert e2["xy"].shape == first["xy"].shape
-    # a run on them trains (the labels follow the fresh positions)
-    m = _train(plan, "bp", tmp_path, epochs=3)
-    assert m["train/epochs"] == 3
+    # the labels follow the fresh positions
+    assert torch.equal(e2["label"], plan.spec.grid().index(e2["xy"]))
+    # a run draws one fresh set for every epoch after the first
+    from uwmarl.localization.pipeline import DataPlan
+
+    drawn = []
+    real = DataPlan.fresh_train
+
+    def spy(self, epoch, **kw):
+        drawn.append(epoch)
+        return real(self, epoch, **kw)
+
+    monkeypatch.setattr(DataPlan, "fresh_train", spy)
+    _train(plan, "bp", tmp_path, epochs=3)
+    assert drawn == [2, 3]

@@ -24,7 +24,7 @@ from uwmarl.rl.config import AlgorithmConfig
 from uwmarl.rl.evaluate import REFERENCE_POLICIES, eval_env_config, seeded_episode_rows
 from uwmarl.rl.metrics import ci95, summarise
 from uwmarl.rl.registry import build_learner
-from uwmarl.rl.train import load_checkpoint, spec_sizes
+from uwmarl.rl.train import load_checkpoint, spec_sizes, trained_action_space
 from uwmarl.utils import ConfigError
 from uwmarl.utils.io import atomic_write_json
 
@@ -36,9 +36,9 @@ def checkpoint_policy(path, env_cfg, num_envs: int):
     state = load_checkpoint(path)
     trained = state["env"]
     n = trained["n_agents"]
+    mode, scale = trained_action_space(state)
     env = AUVTrackingEnv(
-        eval_env_config(env_cfg, n_agents=n, action_mode=trained.get("action_mode", "direct"),
-                        residual_scale=trained.get("residual_scale")),
+        eval_env_config(env_cfg, n_agents=n, action_mode=mode, residual_scale=scale),
         num_envs=num_envs,
     )
     obs_dim, action_spec = spec_sizes(env)

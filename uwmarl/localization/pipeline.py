@@ -157,15 +157,10 @@ def train_run(
     model.norm.fit(x_fixed)
 
     def train_data(epoch: int) -> tuple[torch.Tensor, torch.Tensor]:
-        split = clean["train"]
         if epoch == 1 or not (plan.resample_noise or plan.resample_positions):
-            x = x_fixed
-        elif plan.resample_positions:
-            split = plan.fresh_train(epoch)
-            x = plan.inputs(plan.noisy(split, "train", epoch))
-        else:
-            x = plan.inputs(plan.noisy(split, "train", epoch))
-        return x, split["label"]
+            return x_fixed, clean["train"]["label"]
+        split = plan.fresh_train(epoch) if plan.resample_positions else clean["train"]
+        return plan.inputs(plan.noisy(split, "train", epoch)), split["label"]
 
     x_val = plan.inputs(plan.noisy(clean["val"], "val"))
     t1 = time.perf_counter()

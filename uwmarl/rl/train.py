@@ -74,6 +74,13 @@ def load_checkpoint(path: str | Path, *, algorithm: str | None = None) -> dict:
     return state
 
 
+def trained_action_space(state: dict) -> tuple[str, float | None]:
+    """A checkpoint's ``(env.action_mode, env.residual_scale)``; checkpoints written before the
+    residual mode existed acted directly."""
+    env = state["env"]
+    return env.get("action_mode", "direct"), env.get("residual_scale")
+
+
 def train(
     *,
     algorithm,
@@ -133,7 +140,7 @@ def train(
             diff = sorted(k for k in algo_dict if state["algorithm"].get(k) != algo_dict[k])
             raise ConfigError(f"checkpoint {resume} does not match this run "
                               f"(algorithm keys differ: {diff or ['n_agents']})")  # fmt: skip
-        trained_mode = state["env"].get("action_mode", "direct")
+        trained_mode, _ = trained_action_space(state)
         if trained_mode != env_cfg.action_mode:
             raise ConfigError(f"checkpoint {resume} was trained with env.action_mode="
                               f"{trained_mode}, this run has {env_cfg.action_mode}")  # fmt: skip
