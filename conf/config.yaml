@@ -20,5 +20,5 @@ hydra:
   run:
     dir: outputs/${hydra:job.name}/${now:%Y-%m-%d_%H-%M-%S}
   sweep:
-    dir: outputs/multirun/${hydra:job.name}/${now:%Y-%m-%d_%H-%M-%S}
+    dir: outputs/multirun/${hydra.job.name}/${now:%Y-%m-%d_%H-%M-%S}
     subdir: ${hydra:job.num}_${hydra:job.override_dirname}

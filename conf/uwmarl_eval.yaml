@@ -1,6 +1,8 @@
-# Root config of uwmarl-eval: the shared root plus what to evaluate.
+# Root config of uwmarl-eval: the shared root plus what to evaluate. `suite=default` runs the
+# evaluation suite (every scenario of conf/suite/default.yaml) instead of the `env` episodes.
 defaults:
   - config
+  - suite: null
   - _self_
 checkpoint: null  # PATH of a checkpoint.pt (policy=checkpoint)
 policy: checkpoint  # checkpoint | heuristic | random

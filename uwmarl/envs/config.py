@@ -231,12 +231,22 @@ class EnvConfig:
     """Random starts: target distance from O in m, [min, max]."""
     capture_reset: bool = False
     """Training mode: a target reached by an AUV is respawned at random (the paper's procedure)."""
+    capture_hold_steps: int = 1
+    """``capture_reset``: the target respawns once some AUV has kept it within the target distance
+    for this many consecutive steps (1: on first approach, the paper's procedure; larger values let
+    training also see the team following the target at close range, as evaluation does)."""
     respawn_min_dist_m: float = 8.0
     """Respawned targets keep at least this distance from every AUV (m)."""
     terminate_on_collision: bool = True
     """Contact with an obstacle or a team-mate ends the episode."""
     terminate_on_exit: bool = True
     """Leaving the site ends the episode (else the AUV is held at the boundary)."""
+    obs_near_m: float = 0.0
+    """Near-field observation block (0 = off): for the target, each team-mate and each detected
+    obstacle, ``clip(1 - gap / obs_near_m, 0, 1)``, where the gap is the distance to the target
+    estimate, between hulls, or from the hull to the obstacle surface (m). The base layout
+    normalises positions by the site half-width (1 m = 0.04), too coarse for a network to resolve
+    the last metre before a contact; this block resolves it."""
     action_mode: str = "direct"
     """``direct``: the action is (surge force, yaw moment) / max. ``residual``: the action is a
     correction to the scripted tracker's (``uwmarl.envs.HeuristicTracker`` on the same

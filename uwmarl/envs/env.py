@@ -5,7 +5,8 @@ pieces of this package: AUV dynamics (:mod:`.dynamics`, eqs 1-5, 20), target mot
 position source (:mod:`.target`), sonar detection and links (:mod:`.sonar`, eqs 6-10, 12), graph
 connectivity (:mod:`.graph`, eqs 11-13) and the reward (:mod:`.reward`, eqs 21-25).
 
-Spec tree (B envs, N agents, K obstacles; ``D_obs = 10 + 3 (N-1) + 4 K``,
+Spec tree (B envs, N agents, K obstacles; ``D_obs = 10 + 3 (N-1) + 4 K`` (``+ N + K`` with the
+near-field block),
 ``D_state = 7 N + 6 + 3 K``)::
 
     observation_spec  Composite(B)
@@ -39,6 +40,8 @@ things in AUV i's body frame)::
                 (positions come via the base station; the flag says SNR_ij >= DT, eq 13)
     obstacles:  for each k: detected flag, relative (dx, dy), surface distance        (4 K)
                 (zeros unless detected by the sonar, eq 6)
+    near field: only with ``obs_near_m > 0``: clip(1 - gap / obs_near_m, 0, 1) to the target,
+                each team-mate (hull to hull) and each detected obstacle (hull to surface)  (N + K)
 
 Global state: every AUV's 7 own features, the true target position and velocity, the broadcast
 estimate, and each obstacle's centre and radius.
@@ -79,6 +82,21 @@ from uwmarl.envs.target import (
 )
 from uwmarl.envs.validate import validate_env_config
 from uwmarl.utils import ConfigError
+
+
+def observation_layout(n_agents: int, n_obstacles: int, *, near: bool = False) -> dict:
+    """Slices of AUV i's observation (the one formula of ``D_obs``; module docstring)."""
+    n, k = n_agents, n_obstacles
+    mates = 10 + 3 * (n - 1)
+    layout = {
+        "own": slice(0, 7),
+        "target": slice(7, 10),
+        "teammates": slice(10, mates),
+        "obstacles": slice(mates, mates + 4 * k),
+    }
+    if near:
+        layout["near"] = slice(mates + 4 * k, mates + 4 * k + n + k)
+    return layout
 
 
 class AUVTrackingEnv(EnvBase):
@@ -205,14 +223,9 @@ class AUVTrackingEnv(EnvBase):
             if n > 1
             else torch.zeros(1, 0, dtype=torch.long, device=dev)
         )
-        self.obs_dim = 10 + 3 * (n - 1) + 4 * k
+        self.obs_layout = observation_layout(n, k, near=cfg.obs_near_m > 0)
+        self.obs_dim = max(sl.stop for sl in self.obs_layout.values())
         self.state_dim = 7 * n + 6 + 3 * k
-        self.obs_layout = {
-            "own": slice(0, 7),
-            "target": slice(7, 10),
-            "teammates": slice(10, 10 + 3 * (n - 1)),
-            "obstacles": slice(10 + 3 * (n - 1), self.obs_dim),
-        }
         self._static_state = torch.cat(
             [(self.centres - self.site_centre) / self.half, (self.radii / self.half)[:, None]], -1
         ).reshape(-1)
@@ -327,6 +340,7 @@ class AUVTrackingEnv(EnvBase):
         self._t = z(b, dtype=torch.long, device=dev)
         self._captures = z(b, dtype=torch.long, device=dev)
         self._was_within = z(b, dtype=torch.bool, device=dev)
+        self._held = z(b, dtype=torch.long, device=dev)  # consecutive steps within range
         self._prev_dist = z(b, n, device=dev)
         self._last: TensorDict | None = None  # last observation td (reset / step output)
         self._pool: dict | None = None  # pre-drawn initial states, see _draw_pool
@@ -385,6 +399,7 @@ class AUVTrackingEnv(EnvBase):
             "min_obs": min_obs,
             "min_mate": min_mate,
             "d_tgt": d_tgt,
+            "d_auv": d_auv,
             "detected": detected,
             "adj": adj,
             "lambda2": lam2,
@@ -438,6 +453,16 @@ class AUVTrackingEnv(EnvBase):
             dist_o = geo["d_obs"] * inv_h * det
             feats = torch.cat([det.unsqueeze(-1), rel_o, dist_o.unsqueeze(-1)], -1)
             parts.append(feats.reshape(b, n, 4 * k))
+        near_m = self.config.obs_near_m
+        if near_m > 0:  # the near-field block (see EnvConfig.obs_near_m)
+            r = self.config.auv.radius_m
+            gaps = [rel_est.norm(dim=-1, keepdim=True)]
+            if n > 1:
+                d_m = geo["d_auv"].gather(-1, self._mate_idx.expand(b, n, n - 1))
+                gaps.append(d_m - 2 * r)
+            if k:
+                gaps.append(torch.where(geo["detected"], geo["d_obs"] - r, near_m))
+            parts.append((1.0 - torch.cat(gaps, -1) / near_m).clamp(0.0, 1.0))
         obs = torch.cat(parts, -1)
 
         state = torch.cat(
@@ -582,6 +607,7 @@ class AUVTrackingEnv(EnvBase):
         self._t = self._t.index_fill(0, idx, 0)
         self._captures = self._captures.index_fill(0, idx, 0)
         self._was_within = self._was_within.index_copy(0, idx, p["within"][sl])
+        self._held = self._held.index_fill(0, idx, 0)
         self._prev_dist = self._prev_dist.index_copy(0, idx, p["d_tgt"][sl])
         part = p["obs"][sl]
         if full:
@@ -673,7 +699,8 @@ class AUVTrackingEnv(EnvBase):
         within = (d_tgt <= cfg.target_distance_m).any(-1)  # (B,)
         collided = self._collided(geo)
         if cfg.capture_reset:
-            captured = within
+            self._held = torch.where(within, self._held + 1, 0)
+            captured = self._held >= cfg.capture_hold_steps
             idx = captured.nonzero().squeeze(-1)
             if idx.numel():
                 new = scenario.sample_free_points(
@@ -691,6 +718,7 @@ class AUVTrackingEnv(EnvBase):
                 new_d = (eta[..., :2] - self._tgt["pos"].unsqueeze(-2)).norm(dim=-1)
                 geo["d_tgt"] = torch.where(captured.view(b, 1), new_d, d_tgt)
                 within = (geo["d_tgt"] <= cfg.target_distance_m).any(-1)
+                self._held = torch.where(captured, 0, self._held)
         else:
             captured = within & ~self._was_within
         self._captures = self._captures + captured.long()
@@ -756,4 +784,4 @@ def make_env(
     return AUVTrackingEnv(cfg, num_envs=num_envs, device=device, seed=seed, estimator=estimator)
 
 
-__all__ = ["AUVTrackingEnv", "make_env"]
+__all__ = ["AUVTrackingEnv", "make_env", "observation_layout"]

@@ -80,6 +80,9 @@ def validate_env_config(
     for key in ("safe_distance_m", "target_distance_m"):
         _positive(key, getattr(cfg, key))
     _nonneg("respawn_min_dist_m", cfg.respawn_min_dist_m)
+    _nonneg("obs_near_m", cfg.obs_near_m)
+    if not isinstance(cfg.capture_hold_steps, int) or cfg.capture_hold_steps < 1:
+        _fail("capture_hold_steps", f"must be an integer >= 1, got {cfg.capture_hold_steps}")
     if cfg.action_mode not in ACTION_MODES:
         _fail("action_mode", f"= {cfg.action_mode!r}; choose from {list(ACTION_MODES)}")
     _positive("residual_scale", cfg.residual_scale)

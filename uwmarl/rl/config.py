@@ -8,7 +8,7 @@ hidden 256, 100 epochs); everything else is documented at its field.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from uwmarl.config import register
 
@@ -122,6 +122,41 @@ class EvalConfig:
     """Episode horizon in steps (``None``: ``env.max_steps``)."""
 
 
+@dataclass
+class SuiteConfig:
+    """Which scenarios, how many episodes, and the held-out settings they use."""
+
+    name: str = "default"
+    """Label of the suite (the ``conf/suite/<name>.yaml`` option)."""
+    scenarios: list[str] = field(default_factory=lambda: [
+        "table1", "table1_disturbed", "random_starts", "evasive", "layouts"])  # fmt: skip
+    """Registered scenario names, run in this order."""
+    episodes: int = 24
+    """Episodes per scenario (>= 2 for a CI; run as parallel envs)."""
+    seed: int = 50_000
+    """Base seed of the suite's streams (held out: training and in-training evaluation use
+    other streams)."""
+    horizon: int | None = None
+    """Steps per episode (``None``: ``env.max_steps``)."""
+    current_mps: list[float] = field(default_factory=lambda: [0.2, -0.1])
+    """``table1_disturbed``: constant current (east, north) in m/s (training: 0.1, -0.05)."""
+    force_noise_std: list[float] = field(default_factory=lambda: [30.0, 30.0, 10.0])
+    """``table1_disturbed``: random-force std per step, N / N / N m (training: 5, 5, 2)."""
+    evasive_speed_mps: float = 1.5
+    """``evasive``: target speed in m/s."""
+    flee_radius_m: float = 8.0
+    """``evasive``: the target flees the nearest AUV inside this radius (m)."""
+    n_layouts: int = 8
+    """``layouts``: obstacle layouts drawn (episodes are split evenly over them)."""
+    layout_min_shift_m: float = 5.0
+    """``layouts``: mean distance (best matching) of each layout from the base layout, at least."""
+    layout_min_gap_m: float = 6.0
+    """``layouts``: surface-to-surface gap between obstacles (and to the walls), at least (m)."""
+    n_agents: int | None = None
+    """Reference policies: AUV count (``None``: ``env.n_agents``); checkpoints use their own."""
+
+
 register("algorithm", AlgorithmConfig)
 register("train", TrainConfig)
 register("eval", EvalConfig)
+register("suite", SuiteConfig)

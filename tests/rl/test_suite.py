@@ -1,0 +1,150 @@
+"""The evaluation suite: each scenario differs from the training procedure where it must (held out
+by construction), the suite runs end to end and its bad input is a one-line error."""
+
+from __future__ import annotations
+
+import json
+import sys
+
+import numpy as np
+import pytest
+
+from tests.rl.conftest import quick, train_kwargs
+from uwmarl.config import to_object
+from uwmarl.envs.config import EnvConfig
+from uwmarl.rl.config import SuiteConfig
+from uwmarl.rl.suite import (
+    SCENARIOS,
+    draw_layouts,
+    layout_shift_m,
+    reference_policy_under_test,
+    run_suite,
+    scenario_seed,
+)
+from uwmarl.rl.train import CHECKPOINT, epoch_seed, train
+
+
+def _training():
+    """The training procedure as ``make run`` composes it (env=train) and the suite's base."""
+    cfg = quick("env=train")
+    base = to_object(quick(config="uwmarl_eval").env)
+    return cfg, to_object(cfg.env), base
+
+
+def test_every_scenario_is_held_out_from_training():
+    cfg, train_env, base = _training()
+    s = SuiteConfig()
+    assert train_env.capture_reset and train_env.random_start
+    assert train_env.target.motion == "random_waypoints"
+    # seeds: no suite batch replays an epoch stream of training seeds 0..9 over 1000 epochs, nor
+    # the in-training evaluation seed
+    train_seeds = {epoch_seed(seed, e) for seed in range(10) for e in range(1000)}
+    train_seeds.add(int(to_object(cfg.eval).seed))
+    seen = set()
+    for name in SCENARIOS:
+        batches = SCENARIOS[name](base, s)
+        for b in batches:
+            assert b.seed not in train_seeds, name
+            assert b.seed not in seen, name  # every batch has its own stream
+            seen.add(b.seed)
+            env = b.env
+            assert not env.capture_reset, name  # evaluation never respawns the target
+            if name.startswith("table1"):
+                # the scripted loop: a target path that training never runs
+                assert env.target.motion == "scripted" and not env.random_start
+                assert train_env.target.motion != "scripted"
+            if name == "table1_disturbed":
+                assert env.auv.current_mps != train_env.auv.current_mps
+                assert env.auv.force_noise_std != train_env.auv.force_noise_std
+                assert max(env.auv.force_noise_std) > max(train_env.auv.force_noise_std)
+            if name == "evasive":
+                assert env.target.motion == "evasive" != train_env.target.motion
+            if name == "layouts":
+                assert layout_shift_m(env.obstacles_m, train_env.obstacles_m) >= 5.0
+                assert len(env.obstacles_m) == len(train_env.obstacles_m)
+
+
+def test_layouts_are_valid_distinct_and_seeded():
+    base = EnvConfig()
+    s = SuiteConfig(n_layouts=6)
+    lays = draw_layouts(base, s)
+    assert lays == draw_layouts(base, s)  # a pure function of the suite seed
+    assert lays != draw_layouts(base, SuiteConfig(n_layouts=6, seed=123))
+    r = base.obstacle_radius_m
+    for lay in lays:
+        c = np.asarray(lay)
+        assert c.shape == (4, 2)
+        assert (np.abs(c) <= 25 - r - s.layout_min_gap_m + 1e-9).all()
+        d = np.linalg.norm(c[:, None] - c[None], axis=-1) + np.eye(4) * 1e9
+        assert d.min() >= 2 * r + s.layout_min_gap_m
+        assert layout_shift_m(lay, base.obstacles_m) >= s.layout_min_shift_m
+    assert len({tuple(map(tuple, x)) for x in lays}) == 6
+    # the matching distance is permutation-free and zero on itself
+    assert layout_shift_m(base.obstacles_m, base.obstacles_m[::-1]) == pytest.approx(0.0)
+
+
+def test_scenario_seeds_are_distinct_streams():
+    seeds = {scenario_seed(50_000, n, k) for n in SCENARIOS for k in range(8)}
+    assert len(seeds) == len(SCENARIOS) * 8
+    assert scenario_seed(1, "table1") != scenario_seed(2, "table1")
+
+
+def test_suite_runs_reference_policies_with_cis():
+    base = EnvConfig()
+    s = SuiteConfig(episodes=4, horizon=15, n_layouts=2)
+    rows, flat, rollouts = run_suite(reference_policy_under_test("heuristic", 2), base, s)
+    assert [r["scenario"] for r in rows] == s.scenarios
+    for r in rows:
+        assert r["episodes"] == 4 and r["n_agents"] == 2
+        assert 0.0 <= r["track_ratio_all"] <= r["track_ratio"] <= 1.0
+        assert r["collisions_ci95"] is not None and r["collisions_ci95"] >= 0
+    assert flat["random_starts/track_ratio"] == rows[2]["track_ratio"]
+    # deterministic: the same suite gives the same numbers
+    rows2, _, _ = run_suite(reference_policy_under_test("heuristic", 2), base, s)
+    assert rows2 == rows
+    # four AUVs from the fixed starts of the paper scenario
+    rows4, _, _ = run_suite(reference_policy_under_test("heuristic", 4), base,
+                            SuiteConfig(episodes=2, horizon=5, scenarios=["table1", "layouts"],
+                                        n_layouts=1))  # fmt: skip
+    assert all(r["n_agents"] == 4 for r in rows4)
+    assert set(rollouts) == set(s.scenarios)
+
+
+def _run(monkeypatch, capsys, main, *args):
+    monkeypatch.setattr(sys, "argv", ["prog", *args])
+    code = 0
+    try:
+        main()
+    except SystemExit as exc:
+        code = int(exc.code or 0)
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+def test_suite_cli_checkpoint_and_errors(tmp_path, monkeypatch, capsys):
+    from uwmarl.cli.eval import main
+
+    train(**train_kwargs(quick("train.epochs=1", "env.obs_near_m=4.0"), tmp_path / "ck"))
+    ckpt = tmp_path / "ck" / CHECKPOINT
+    out = tmp_path / "suite"
+    code, stdout, err = _run(monkeypatch, capsys, main, "suite=quick", f"checkpoint={ckpt}",
+                             f"hydra.run.dir={out}")  # fmt: skip
+    assert code == 0, err
+    flat = json.loads((out / "suite.json").read_text())
+    assert flat["policy"] == "masac" and flat["table1/episodes"] == 2
+    assert "| table1 | masac | 2 |" in (out / "suite.md").read_text()
+    assert (out / "trajectory_layouts.png").is_file()
+    cases = [
+        (["suite=nope", "policy=heuristic"], "suite"),
+        (["suite=quick", "policy=heuristic", "suite.scenarios=[table1,moon]"], "'moon'"),
+        (["suite=quick", "policy=heuristic", "suite.episodes=1"], "suite.episodes=1"),
+        (["suite=quick", f"checkpoint={ckpt}", "env.obstacles_m=[[0.0,0.0]]"], "obstacles"),
+        (["suite=quick", f"checkpoint={tmp_path}/none.pt"], "checkpoint not found"),
+    ]
+    for args, expect in cases:
+        code, _, err = _run(monkeypatch, capsys, main, f"hydra.run.dir={tmp_path}/e", *args)
+        lines = err.strip().splitlines()
+        if args[0] == "suite=nope":  # Hydra's own composition error (not one line yet)
+            assert code != 0 and expect in err
+            continue
+        assert code == 2 and len(lines) == 1 and expect in lines[0], (args, err)

@@ -1,0 +1,323 @@
+"""The evaluation suite: named scenarios, held out from training by construction.
+
+A suite runs one policy (a training checkpoint or a reference policy) over every scenario it lists
+and reports, per scenario, the means and 95 % CI half-widths over its episodes (deterministic
+policy, no target respawns, first episode per env; :mod:`uwmarl.rl.metrics`).
+
+Scenarios (``SCENARIOS``; each takes the base env config, the default ``env=paper`` = Table I, and
+changes only what it is about):
+
+=====================  ==========================================================================
+``table1``             the paper's scenario as configured: fixed starts, scripted target loop
+``table1_disturbed``   the same plus a current and random forces that training never uses
+``random_starts``      random start point O and target, random-waypoint target, no respawn
+``evasive``            random starts, the target flees the nearest AUV (faster than in training)
+``layouts``            random starts and waypoints among obstacle layouts drawn from the suite seed
+=====================  ==========================================================================
+
+How each is held out from the training procedure (``env=train``: random starts, random waypoints,
+respawn on approach, the Table I layout, seeds ``epoch_seed(seed, epoch)``): every scenario's
+seed comes from ``suite.seed`` through its own ``SeedSequence`` stream (tag ``SUITE_TAG``), never
+from the training streams, so no start, waypoint or force sequence of training is replayed;
+``table1*`` use the scripted loop, which training never runs; ``table1_disturbed`` uses a
+current and force level that differ from training's; ``evasive`` a target behaviour training does
+not see; ``layouts`` obstacle layouts at least ``suite.layout_min_shift_m`` from the training
+layout. ``tests/rl/test_suite.py`` checks each of these against the composed training config.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import zlib
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+from scipy.optimize import linear_sum_assignment
+
+from uwmarl.envs import AUVTrackingEnv, HeuristicTracker
+from uwmarl.envs.config import EnvConfig
+from uwmarl.rl.config import SuiteConfig
+from uwmarl.rl.evaluate import RandomPolicy, episode_rows, eval_env_config
+from uwmarl.rl.metrics import ci95, summarise
+from uwmarl.rl.registry import build_learner
+from uwmarl.rl.train import load_checkpoint, spec_sizes, trained_action_space
+from uwmarl.utils import ConfigError
+
+SUITE_TAG = 0x5017E  # separates suite seed streams from training's (rl.train.epoch_seed)
+
+
+
+
+# ---------------------------------------------------------------------------------- scenarios
+
+
+@dataclass(frozen=True)
+class Batch:
+    """One batch of parallel episodes: its env config, number of envs and generator seed."""
+
+    env: EnvConfig
+    episodes: int
+    seed: int
+
+
+def scenario_seed(suite_seed: int, name: str, k: int = 0) -> int:
+    """Seed of batch ``k`` of scenario ``name``: its own stream, disjoint from training's."""
+    ss = np.random.SeedSequence([int(suite_seed), zlib.crc32(name.encode()), int(k), SUITE_TAG])
+    return int(ss.generate_state(1)[0])
+
+
+def _random_start(base: EnvConfig, motion: str = "random_waypoints", **target) -> EnvConfig:
+    return dataclasses.replace(base, random_start=True, capture_reset=False,
+                               target=dataclasses.replace(base.target, motion=motion, **target))
+
+
+def _one(env: EnvConfig, s: SuiteConfig, name: str) -> list[Batch]:
+    return [Batch(env, s.episodes, scenario_seed(s.seed, name))]
+
+
+def _table1(base: EnvConfig, s: SuiteConfig) -> list[Batch]:
+    return _one(dataclasses.replace(base, capture_reset=False), s, "table1")
+
+
+def _table1_disturbed(base: EnvConfig, s: SuiteConfig) -> list[Batch]:
+    auv = dataclasses.replace(base.auv, current_mps=list(s.current_mps),
+                              force_noise_std=list(s.force_noise_std))
+    return _one(dataclasses.replace(base, capture_reset=False, auv=auv), s, "table1_disturbed")
+
+
+def _random_starts(base: EnvConfig, s: SuiteConfig) -> list[Batch]:
+    return _one(_random_start(base), s, "random_starts")
+
+
+def _evasive(base: EnvConfig, s: SuiteConfig) -> list[Batch]:
+    env = _random_start(base, "evasive", speed_mps=s.evasive_speed_mps,
+                        flee_radius_m=s.flee_radius_m)
+    return _one(env, s, "evasive")
+
+
+def layout_shift_m(a: list[list[float]], b: list[list[float]]) -> float:
+    """Mean centre distance between two layouts of K obstacles under the best matching (m)."""
+    d = np.linalg.norm(np.asarray(a, float)[:, None] - np.asarray(b, float)[None], axis=-1)
+    rows, cols = linear_sum_assignment(d)
+    return float(d[rows, cols].mean())
+
+
+def draw_layouts(base: EnvConfig, s: SuiteConfig) -> list[list[list[float]]]:
+    """``s.n_layouts`` obstacle layouts of the base layout's size, from the suite seed: centres
+    inside the site with ``layout_min_gap_m`` to the walls and between surfaces, each at least
+    ``layout_min_shift_m`` from the base layout (rejection sampling)."""
+    k, r = len(base.obstacles_m), float(base.obstacle_radius_m)
+    x0, x1, y0, y1 = (float(v) for v in base.site_m)
+    margin = r + s.layout_min_gap_m
+    if k == 0:
+        return [[] for _ in range(s.n_layouts)]
+    if x1 - x0 <= 2 * margin or y1 - y0 <= 2 * margin:
+        raise ConfigError(f"suite.layout_min_gap_m={s.layout_min_gap_m} leaves no room for "
+                          f"obstacles in env.site_m={list(base.site_m)}")  # fmt: skip
+    rng = np.random.default_rng(scenario_seed(s.seed, "layouts_draw"))
+    layouts: list[list[list[float]]] = []
+    for _ in range(100_000):
+        if len(layouts) == s.n_layouts:
+            return layouts
+        c = np.stack([rng.uniform(x0 + margin, x1 - margin, k),
+                      rng.uniform(y0 + margin, y1 - margin, k)], -1)  # fmt: skip
+        gaps = np.linalg.norm(c[:, None] - c[None], axis=-1) + np.eye(k) * 1e9
+        if gaps.min() < 2 * r + s.layout_min_gap_m:
+            continue
+        cand = [[round(float(x), 3), round(float(y), 3)] for x, y in c]
+        if layout_shift_m(cand, base.obstacles_m) < s.layout_min_shift_m:
+            continue
+        layouts.append(cand)
+    raise ConfigError(f"suite: could not draw {s.n_layouts} obstacle layouts with "
+                      f"suite.layout_min_gap_m={s.layout_min_gap_m} in env.site_m="
+                      f"{list(base.site_m)}; lower the gap")  # fmt: skip
+
+
+def _layouts(base: EnvConfig, s: SuiteConfig) -> list[Batch]:
+    if s.n_layouts < 1:
+        raise ConfigError(f"suite.n_layouts={s.n_layouts} must be >= 1")
+    per = max(1, math.ceil(s.episodes / s.n_layouts))
+    return [Batch(dataclasses.replace(_random_start(base), obstacles_m=lay), per,
+                  scenario_seed(s.seed, "layouts", i))
+            for i, lay in enumerate(draw_layouts(base, s))]  # fmt: skip
+
+
+SCENARIOS: dict[str, Callable[[EnvConfig, SuiteConfig], list[Batch]]] = {
+    "table1": _table1,
+    "table1_disturbed": _table1_disturbed,
+    "random_starts": _random_starts,
+    "evasive": _evasive,
+    "layouts": _layouts,
+}
+
+
+def validate_suite(s: SuiteConfig) -> None:
+    """One-line ConfigError naming the ``suite.*`` key."""
+    for name in s.scenarios:
+        if name not in SCENARIOS:
+            raise ConfigError(f"suite.scenarios: unknown scenario {name!r}; choose from "
+                              f"{sorted(SCENARIOS)}")  # fmt: skip
+    if not s.scenarios:
+        raise ConfigError("suite.scenarios must list at least one scenario")
+    if not isinstance(s.episodes, int) or s.episodes < 2:
+        raise ConfigError(f"suite.episodes={s.episodes} must be an integer >= 2 (for a CI)")
+    if s.horizon is not None and s.horizon < 1:
+        raise ConfigError(f"suite.horizon={s.horizon} must be >= 1")
+    if s.n_agents is not None and s.n_agents < 1:
+        raise ConfigError(f"suite.n_agents={s.n_agents} must be >= 1")
+    for key in ("evasive_speed_mps", "flee_radius_m", "layout_min_gap_m"):
+        v = getattr(s, key)
+        if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+            raise ConfigError(f"suite.{key}={v} must be a finite number > 0")
+    if not (math.isfinite(s.layout_min_shift_m) and s.layout_min_shift_m >= 0):
+        raise ConfigError(f"suite.layout_min_shift_m={s.layout_min_shift_m} must be >= 0")
+    for key, n in (("current_mps", 2), ("force_noise_std", 3)):
+        v = getattr(s, key)
+        if len(v) != n or not all(math.isfinite(float(x)) for x in v):
+            raise ConfigError(f"suite.{key}={list(v)} must be {n} finite numbers")
+    if any(float(x) < 0 for x in s.force_noise_std):
+        raise ConfigError(f"suite.force_noise_std={list(s.force_noise_std)} must be >= 0")
+
+
+# ---------------------------------------------------------------------------------- policies
+
+
+@dataclass
+class PolicyUnderTest:
+    """A policy to evaluate: its label, AUV count, action space and ``make(env) -> policy``."""
+
+    label: str
+    n_agents: int
+    make: Callable[[AUVTrackingEnv], Callable]
+    action_mode: str = "direct"
+    residual_scale: float | None = None
+    n_obstacles: int | None = None  # a checkpoint's trained obstacle count (observation size)
+    source: str = ""
+    obs_near_m: float | None = None  # a checkpoint's observation layout (``None``: the env's)
+
+
+def checkpoint_policy_under_test(path) -> PolicyUnderTest:
+    """A training checkpoint's deterministic actor, with its AUV count and action space."""
+    state = load_checkpoint(path)
+    trained = state["env"]
+    n, k = trained["n_agents"], len(trained["obstacles_m"])
+    mode, scale = trained_action_space(state)
+    from uwmarl.rl.config import AlgorithmConfig
+
+    algo = AlgorithmConfig(**state["algorithm"])
+    cache: dict = {}
+
+    def make(env: AUVTrackingEnv):
+        if "actor" not in cache:
+            obs_dim, action_spec = spec_sizes(env)
+            learner = build_learner(algo, obs_dim=obs_dim, action_spec=action_spec, n_agents=n)
+            learner.loss.load_state_dict(state["learner"]["loss"])
+            cache["actor"] = learner.actor
+        return cache["actor"]
+
+    return PolicyUnderTest(algo.name, n, make, mode, scale, n_obstacles=k, source=str(path),
+                           obs_near_m=float(trained.get("obs_near_m", 0.0)))
+
+
+REFERENCE_POLICIES: dict[str, Callable[[AUVTrackingEnv, int], Callable]] = {
+    "heuristic": lambda env, seed: HeuristicTracker(env),
+    "random": lambda env, seed: RandomPolicy(env.n_agents, seed=seed),
+}
+
+
+def reference_policy_under_test(name: str, n_agents: int) -> PolicyUnderTest:
+    if name not in REFERENCE_POLICIES:
+        raise ConfigError(f"policy={name!r}: use checkpoint, {', '.join(REFERENCE_POLICIES)}")
+    return PolicyUnderTest(name, n_agents, lambda env: REFERENCE_POLICIES[name](env, 0))
+
+
+def policy_env(policy: PolicyUnderTest, env_cfg: EnvConfig, num_envs: int,
+               seed: int = 0) -> AUVTrackingEnv:
+    """The evaluation env of ``env_cfg`` for ``policy``: its AUV count, observation layout and
+    action space, no respawns. ConfigError if a checkpoint's obstacle count does not fit
+    ``env_cfg``."""
+    if policy.n_obstacles is not None and len(env_cfg.obstacles_m) != policy.n_obstacles:
+        raise ConfigError(
+            f"checkpoint {policy.source} was trained with {policy.n_obstacles} obstacles; "
+            f"env.obstacles_m has {len(env_cfg.obstacles_m)}")
+    cfg = eval_env_config(env_cfg, n_agents=policy.n_agents, action_mode=policy.action_mode,
+                          residual_scale=policy.residual_scale)
+    if policy.obs_near_m is not None:  # the observation layout the policy was trained on
+        cfg = dataclasses.replace(cfg, obs_near_m=policy.obs_near_m)
+    if not cfg.random_start and len(cfg.auv_starts_m) < policy.n_agents:
+        raise ConfigError(f"env.auv_starts_m has {len(cfg.auv_starts_m)} starts; the policy "
+                          f"has {policy.n_agents} AUVs")  # fmt: skip
+    return AUVTrackingEnv(cfg, num_envs=num_envs, seed=seed)
+
+
+# ---------------------------------------------------------------------------------- running
+
+#: columns of the suite table: (metric key, header, format)
+TABLE = (
+    ("track_ratio", "track ratio (any)", ".3f"),
+    ("track_ratio_all", "track ratio (all)", ".3f"),
+    ("collisions", "contacts / episode", ".2f"),
+    ("time_to_contact_s", "first contact (s)", ".1f"),
+    ("mean_distance_m", "nearest distance (m)", ".2f"),
+    ("team_reward", "team reward", ".3g"),
+    ("agent_reward", "per-AUV reward", ".3g"),
+    ("connected", "connected", ".2f"),
+)
+
+
+def run_scenario(policy: PolicyUnderTest, name: str, base: EnvConfig, s: SuiteConfig):
+    """Per-episode metric rows of ``policy`` on scenario ``name`` and the first rollout."""
+    rows, first = [], None
+    for batch in SCENARIOS[name](base, s):
+        env = policy_env(policy, batch.env, batch.episodes, batch.seed)
+        horizon = s.horizon or batch.env.max_steps
+        r, td = episode_rows(env, policy.make(env), horizon=horizon, seed=batch.seed)
+        rows += r
+        first = (td, env.scene()) if first is None else first
+    return rows, first
+
+
+def run_suite(policy: PolicyUnderTest, base: EnvConfig, s: SuiteConfig, *, log=None):
+    """Run every scenario of ``s``: ``(summary rows, flat dict, first rollouts)``.
+
+    A summary row holds the scenario, policy, AUV count, episodes and each metric's mean and
+    ``<metric>_ci95``; the flat dict keys them ``<scenario>/<metric>``.
+    """
+    validate_suite(s)
+    torch.manual_seed(s.seed)
+    out_rows, flat, rollouts = [], {}, {}
+    for name in s.scenarios:
+        rows, first = run_scenario(policy, name, base, s)
+        row = {"scenario": name, "policy": policy.label, "n_agents": policy.n_agents,
+               **summarise(rows), **ci95(rows)}  # fmt: skip
+        row = {k: (None if isinstance(v, float) and v != v else v) for k, v in row.items()}
+        out_rows.append(row)
+        flat.update({f"{name}/{k}": v for k, v in row.items() if k not in ("scenario",)})
+        rollouts[name] = first
+        if log is not None:
+            log(f"{name:18s} track ratio {row['track_ratio']:.3f} "
+                f"(all {row['track_ratio_all']:.3f}), contacts/episode {row['collisions']:.2f}")
+    return out_rows, flat, rollouts
+
+
+def _cell(row: dict, key: str, fmt: str) -> str:
+    m, h = row.get(key), row.get(f"{key}_ci95")
+    if m is None:
+        return "—"
+    if h is None or h == 0:
+        return format(m, fmt)
+    return f"{format(m, fmt)} ± {format(h, fmt)}"
+
+
+def markdown_table(rows: list[dict]) -> str:
+    """The suite table: one line per (scenario, policy), mean ± 95 % CI over episodes."""
+    head = ["scenario", "policy", "N", "episodes", *(h for _, h, _ in TABLE)]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for r in rows:
+        cells = [r["scenario"], r["policy"], str(r["n_agents"]), str(int(r["episodes"])),
+                 *(_cell(r, k, f) for k, _, f in TABLE)]  # fmt: skip
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
