@@ -18,10 +18,16 @@ def _store():
     register_all()
 
 
+ROOT_GROUPS = {next(iter(d)) for d in OmegaConf.to_container(OmegaConf.load(CONF / "config.yaml"))[
+    "defaults"] if isinstance(d, dict)}  # fmt: skip
+
+
 @pytest.mark.parametrize("group, option", OPTIONS, ids=[f"{g}={o}" for g, o in OPTIONS])
 def test_group_option_composes(group, option):
+    # groups the shared root does not select (e.g. suite, selected by uwmarl-eval) are appended
+    override = f"{group}={option}" if group in ROOT_GROUPS else f"+{group}={option}"
     with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
-        cfg = compose(config_name="config", overrides=[f"{group}={option}"])
+        cfg = compose(config_name="config", overrides=[override])
     for key in cfg:
         node = cfg[key]
         if OmegaConf.is_config(node) and OmegaConf.get_type(node) not in (dict, None):

@@ -113,6 +113,9 @@ class RewardConfig:
     """Magnitude of r_T per unit of ceil(l_max / l) (eq 22)."""
     exploration_scale: float = 2.0
     """Magnitude of r_E (eq 23)."""
+    exploration_mode: str = "sign"
+    """``sign`` (eq 23 as written: +-scale for any approach / retreat) or ``progress`` (+-scale
+    times the distance gained over the distance covered in one step at full speed)."""
     max_ratio: float = 10.0
     """Cap on the ceil terms of eqs 21-22 (they blow up as l -> 0)."""
     team: bool = False

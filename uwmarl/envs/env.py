@@ -682,7 +682,9 @@ class AUVTrackingEnv(EnvBase):
             max_ratio=rc.max_ratio,
             variant=rc.variant,
         )
-        r_e = reward.exploration_reward(self._prev_dist, d_tgt, scale=rc.exploration_scale)
+        r_e = reward.exploration_reward(self._prev_dist, d_tgt, scale=rc.exploration_scale,
+                                        mode=rc.exploration_mode,
+                                        full_step_m=a.max_speed_mps * a.dt_s)
         rew = reward.total_reward(
             r_a,
             r_t,

@@ -21,6 +21,7 @@ import torch
 from torch import Tensor
 
 REWARD_VARIANTS = ("paper", "indicator")
+EXPLORATION_MODES = ("sign", "progress")
 
 
 def _capped_ceil_ratio(limit_m: float, dist_m: Tensor, max_ratio: float) -> Tensor:
@@ -57,8 +58,22 @@ def tracking_reward(
     return scale * _capped_ceil_ratio(target_distance_m, target_dist_m, max_ratio)
 
 
-def exploration_reward(prev_dist_m: Tensor, dist_m: Tensor, *, scale: float = 2.0) -> Tensor:
-    """Eq 23: +scale when the AUV got closer to the target, -scale when it moved away, else 0."""
+def exploration_reward(
+    prev_dist_m: Tensor,
+    dist_m: Tensor,
+    *,
+    scale: float = 2.0,
+    mode: str = "sign",
+    full_step_m: float = 1.0,
+) -> Tensor:
+    """Eq 23. ``sign`` (as written): +scale when the AUV got closer to the target, -scale when it
+    moved away, else 0. ``progress``: the same sign, proportional to the distance gained,
+    ``scale * clip((prev - dist) / full_step_m, -1, 1)``; with ``full_step_m`` the distance covered
+    in one step at full speed it equals eq 23 at full speed and is 0 at rest. It is a potential
+    difference (-scale * dist / full_step_m), so it shapes without changing which policy is optimal
+    (Ng et al. 1999, in the undiscounted limit), and a jitter of a few cm is worth a few cm."""
+    if mode == "progress":
+        return scale * ((prev_dist_m - dist_m) / full_step_m).clamp(-1.0, 1.0)
     return scale * torch.sign(prev_dist_m - dist_m)
 
 

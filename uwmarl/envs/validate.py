@@ -8,7 +8,7 @@ from __future__ import annotations
 import math
 
 from uwmarl.envs.config import EnvConfig
-from uwmarl.envs.reward import REWARD_VARIANTS
+from uwmarl.envs.reward import EXPLORATION_MODES, REWARD_VARIANTS
 from uwmarl.envs.target import ESTIMATORS, TARGET_MOTIONS, TARGET_SOURCES
 from uwmarl.utils import ConfigError
 
@@ -143,6 +143,7 @@ def validate_env_config(
 
     r = cfg.reward
     _one_of("reward.variant", r.variant, REWARD_VARIANTS)
+    _one_of("reward.exploration_mode", r.exploration_mode, EXPLORATION_MODES)
     for key in ("eps_a", "eps_t", "eps_e", "eps_c", "scale"):
         _finite(f"reward.{key}", getattr(r, key))
     for key in ("collision_scale", "tracking_scale", "exploration_scale"):
