@@ -6,6 +6,7 @@ defaults:
   - pipeline: pipeline_schema
   - env@pipeline_eval_env: paper
   - config
+  - suite: default
   - override data: tracking50m
   - override physics: shallow20m
   - override env: train

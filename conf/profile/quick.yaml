@@ -29,5 +29,6 @@ train:
 eval:
   episodes: 2
 pipeline:
+  suite_episodes: 2
   localizer_epochs: 2
   localizer_n_train: 2000

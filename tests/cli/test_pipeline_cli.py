@@ -20,11 +20,18 @@ def test_pipeline_quick_writes_fused_metrics(tmp_path):
     assert res.returncode == 0, res.stderr[-2000:]
     assert res.stdout.strip().splitlines()[-1] == str(tmp_path)
     m = json.loads((tmp_path / "metrics.json").read_text())
-    for prefix in ("fused", "truth", "heuristic_fused"):
-        assert 0.0 <= m[f"{prefix}/track_ratio"] <= 1.0
+    for prefix in ("fused", "truth", "heuristic_fused", "heuristic_truth"):
+        for scenario in ("table1", "table1_disturbed", "random_starts", "evasive", "layouts"):
+            assert 0.0 <= m[f"{prefix}/{scenario}/track_ratio"] <= 1.0
+            assert m[f"{prefix}/{scenario}/episodes"] == 2
     assert "localizer/test/accuracy" in m
     assert (tmp_path / "localizer" / "checkpoints" / "best.pt").is_file()
-    assert (tmp_path / "policy" / "checkpoint.pt").is_file()
+    # the policy stage is a full training run folder: it can be watched and resumed
+    pol = tmp_path / "policy"
+    for f in ("checkpoint.pt", "run.json", "history.json", "metrics.json"):
+        assert (pol / f).is_file(), f
+    assert list((pol / "tb").rglob("events.out.tfevents*"))
+    assert "| table1 | masac (localizer) |" in (tmp_path / "suite.md").read_text()
     assert (tmp_path / "trajectory.png").stat().st_size > 1000
     # reuse both checkpoints: no training, same fused evaluation
     again = tmp_path / "again"
@@ -32,7 +39,7 @@ def test_pipeline_quick_writes_fused_metrics(tmp_path):
                 f"pipeline.policy_checkpoint={m['policy_checkpoint']}")
     assert res2.returncode == 0, res2.stderr[-2000:]
     m2 = json.loads((again / "metrics.json").read_text())
-    assert m2["fused/track_ratio"] == pytest.approx(m["fused/track_ratio"])
+    assert m2["fused/table1/track_ratio"] == pytest.approx(m["fused/table1/track_ratio"])
     assert not (again / "policy").exists()
 
 

@@ -5,13 +5,17 @@
    ``pipeline.localizer_checkpoint``.
 2. **Track.** Train the tracking policy (``algorithm`` / ``train`` / ``env`` groups; default MASAC
    on ``env=train``) into ``policy/``, or reuse ``pipeline.policy_checkpoint``.
-3. **Fuse.** Evaluate the policy on the paper scenario (``pipeline.eval_env``'s scenario with the
-   target position from the trained localizer: the field of the true target at the same seafloor
-   sensors, eq 16 noise, the network's estimate every ``pipeline.refresh_every`` steps), next to
-   the same policy on the true position and the heuristic tracker on the localizer.
+3. **Fuse.** Run the evaluation suite (``suite`` group, :mod:`uwmarl.rl.suite`) on the paper
+   scenario (``pipeline_eval_env``) with the target position from the trained localizer (the
+   field of the true target at the same seafloor sensors, eq 16 noise, the network's estimate
+   every ``pipeline.refresh_every`` steps), next to the same policy on the true position and the
+   heuristic tracker on both.
 
-Writes ``metrics.json`` (flat: ``localizer/...``, ``fused/...``, ``truth/...``,
-``heuristic_fused/...``) and ``trajectory.png`` (the fused episode, as Fig 8) into the run folder.
+Writes into the run folder: ``policy/`` (a full ``uwmarl-train`` run folder: ``run.json``,
+``tb/``, ``history.json``, ``checkpoint.pt``), ``localizer/``, ``suite.md`` (the table),
+``metrics.json`` (flat: ``localizer/...``, ``<variant>/<scenario>/<metric>`` for the variants
+``fused``, ``truth``, ``heuristic_fused``, ``heuristic_truth``) and ``trajectory.png`` (the fused
+Table I episode, as Fig 8).
 
     uwmarl-pipeline                                  # ~30-45 min on 2 CPU cores
     uwmarl-pipeline profile=quick                    # smoke run, ~1 min
@@ -30,7 +34,7 @@ from omegaconf import DictConfig
 from uwmarl.cli._hydra import cli, run_dir
 from uwmarl.config import register, to_object
 from uwmarl.utils import ConfigError
-from uwmarl.utils.io import atomic_write_json
+from uwmarl.utils.io import atomic_write_json, atomic_write_text
 
 
 @dataclass
@@ -47,6 +51,8 @@ class PipelineConfig:
     """Training positions of the localizer run (``None``: ``data.n_train``)."""
     refresh_every: int = 1
     """Env steps between localizer estimates (the estimate is held in between)."""
+    suite_episodes: int | None = None
+    """Episodes per suite scenario (``None``: ``suite.episodes``; ``profile=quick`` shrinks it)."""
     threads: int = 1
     """torch threads for every stage."""
 
@@ -73,16 +79,15 @@ def localizer_checkpoint(cfg: DictConfig, out: Path) -> tuple[str, dict]:
 
 
 def policy_checkpoint(cfg: DictConfig, out: Path) -> str:
-    """Train the stage-2 policy into ``out`` (or reuse one); the checkpoint path."""
+    """Train the stage-2 policy into ``out`` (or reuse one); the checkpoint path. The run folder
+    is the one ``uwmarl-train`` writes (TensorBoard, ``run.json``, history, checkpoint)."""
     pipe = to_object(cfg.pipeline)
     if pipe.policy_checkpoint:
         return str(pipe.policy_checkpoint)
-    from uwmarl.rl.train import train_from_config
+    from uwmarl.rl.train import train_run
 
-    algo = to_object(cfg.algorithm)
-    row = train_from_config(algo, to_object(cfg.env), to_object(cfg.train), to_object(cfg.eval),
-                            seed=int(cfg.seed), out_dir=out)
-    atomic_write_json(out / "metrics.json", {"algorithm": algo.name, **row})
+    train_run(to_object(cfg.algorithm), to_object(cfg.env), to_object(cfg.train),
+              to_object(cfg.eval), seed=int(cfg.seed), out_dir=out)  # fmt: skip
     return str(out / "checkpoint.pt")
 
 
@@ -115,60 +120,53 @@ def fused_env_config(cfg: DictConfig, loc_ckpt: str):
     return dataclasses.replace(base, source=SourceConfig(kind="localizer", localizer=loc))
 
 
-def evaluate(policy_ckpt: str, env_cfg, *, episodes: int, seeds: int, seed: int, horizon: int):
-    """Deterministic episodes of a checkpoint's policy: (flat means, first rollout, env)."""
-    from uwmarl.cli.eval import checkpoint_policy
-
-    env, actor, _ = checkpoint_policy(policy_ckpt, env_cfg, episodes)
-    return _episodes(env, actor, seeds=seeds, seed=seed, horizon=horizon)
-
-
-def _episodes(env, policy, *, seeds: int, seed: int, horizon: int):
-    from uwmarl.rl.evaluate import seeded_episode_rows
-    from uwmarl.rl.metrics import summarise
-
-    rows, first = seeded_episode_rows(env, policy, horizon=horizon, seed=seed, seeds=seeds)
-    return summarise(rows), first, env
-
-
 def task(cfg: DictConfig) -> None:
-    from uwmarl.envs import AUVTrackingEnv, HeuristicTracker
     from uwmarl.envs.render import render_episode
-    from uwmarl.rl.evaluate import eval_env_config
+    from uwmarl.rl.suite import (
+        checkpoint_policy_under_test,
+        markdown_table,
+        reference_policy_under_test,
+        run_suite,
+    )
 
-    pipe, ecfg = to_object(cfg.pipeline), to_object(cfg.eval)
+    pipe = to_object(cfg.pipeline)
+    suite = to_object(cfg.suite)
+    if pipe.suite_episodes is not None:
+        suite = dataclasses.replace(suite, episodes=pipe.suite_episodes)
     torch.set_num_threads(pipe.threads)
     out = run_dir()
     check_sites(cfg)  # before any training
     loc_ckpt, loc_metrics = localizer_checkpoint(cfg, out / "localizer")
     fused_cfg = fused_env_config(cfg, loc_ckpt)  # checks the sensor layout before the policy
     pol_ckpt = policy_checkpoint(cfg, out / "policy")
-    horizon = ecfg.max_steps or fused_cfg.max_steps
-    kw = dict(episodes=ecfg.episodes, seeds=ecfg.seeds, seed=ecfg.seed, horizon=horizon)
-    fused, fused_td, env = evaluate(pol_ckpt, fused_cfg, **kw)
     truth_cfg = dataclasses.replace(fused_cfg, source=to_object(cfg.pipeline_eval_env).source)
-    truth, _, _ = evaluate(pol_ckpt, truth_cfg, **kw)
-    h_env = AUVTrackingEnv(eval_env_config(fused_cfg, n_agents=env.n_agents),
-                           num_envs=ecfg.episodes)  # fmt: skip
-    heur, _, _ = _episodes(h_env, HeuristicTracker(h_env), seeds=ecfg.seeds, seed=ecfg.seed,
-                           horizon=horizon)
+    pol = checkpoint_policy_under_test(pol_ckpt)
+    heur = reference_policy_under_test("heuristic", pol.n_agents)
     keep = ("test/accuracy", "test/err_mean_median_m", "test/err_mean_p90_m",
             "test/err_mean_rmse_m", "crlb/rmse_m")  # fmt: skip
-    metrics = {
-        "localizer_checkpoint": loc_ckpt,
-        "policy_checkpoint": pol_ckpt,
-        **{f"localizer/{k}": loc_metrics[k] for k in keep if k in loc_metrics},
-        **{f"fused/{k}": v for k, v in fused.items()},
-        **{f"truth/{k}": v for k, v in truth.items()},
-        **{f"heuristic_fused/{k}": v for k, v in heur.items()},
-    }
+    metrics = {"localizer_checkpoint": loc_ckpt, "policy_checkpoint": pol_ckpt,
+               "refresh_every": pipe.refresh_every,
+               **{f"localizer/{k}": loc_metrics[k] for k in keep if k in loc_metrics}}  # fmt: skip
+    tables, fig = [], None
+    for variant, policy, env_cfg in (("fused", pol, fused_cfg), ("truth", pol, truth_cfg),
+                                     ("heuristic_fused", heur, fused_cfg),
+                                     ("heuristic_truth", heur, truth_cfg)):  # fmt: skip
+        print(f"-- {variant}")
+        rows, flat, rollouts = run_suite(policy, env_cfg, suite, log=print)
+        for r in rows:
+            r["policy"] = f"{policy.label} ({'localizer' if 'fused' in variant else 'truth'})"
+        tables += rows
+        metrics.update({f"{variant}/{k}": v for k, v in flat.items()})
+        if variant == "fused" and "table1" in rollouts:
+            fig = rollouts["table1"]
     metrics = {k: (None if isinstance(v, float) and v != v else v) for k, v in metrics.items()}
     atomic_write_json(out / "metrics.json", metrics)
-    render_episode(fused_td, env.scene(), png=out / "trajectory.png")
-    for name in ("fused", "truth", "heuristic_fused"):
-        print(f"{name:16s} track ratio {metrics[f'{name}/track_ratio']:.3f}  team reward "
-              f"{metrics[f'{name}/team_reward']:.4g}  collisions/episode "
-              f"{metrics[f'{name}/collisions']:.2f}")  # fmt: skip
+    tables.sort(key=lambda r: suite.scenarios.index(r["scenario"]))
+    table = markdown_table(tables)
+    atomic_write_text(out / "suite.md", table)
+    if fig is not None:
+        render_episode(fig[0], fig[1], png=out / "trajectory.png")
+    print(table, end="")
 
 
 main = cli(task, config_name="uwmarl_pipeline")

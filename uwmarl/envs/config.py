@@ -250,6 +250,10 @@ class EnvConfig:
     estimate, between hulls, or from the hull to the obstacle surface (m). The base layout
     normalises positions by the site half-width (1 m = 0.04), too coarse for a network to resolve
     the last metre before a contact; this block resolves it."""
+    nonfinite_action: str = "error"
+    """A NaN or infinite action: ``error`` (one-line error naming the agent and the env index) or
+    ``zero`` (that entry acts as 0; ``AUVTrackingEnv.nonfinite_actions`` counts them and a warning
+    says so once). No non-finite value ever enters the simulator."""
     action_mode: str = "direct"
     """``direct``: the action is (surge force, yaw moment) / max. ``residual``: the action is a
     correction to the scripted tracker's (``uwmarl.envs.HeuristicTracker`` on the same

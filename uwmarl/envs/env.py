@@ -57,6 +57,7 @@ counters) lives on the env, like a physics engine's, not in the tensordict.
 from __future__ import annotations
 
 import math
+import warnings
 
 import torch
 from tensordict import TensorDict, TensorDictBase
@@ -232,6 +233,7 @@ class AUVTrackingEnv(EnvBase):
 
         # residual action mode: the scripted tracker's action on the same observation is the base
         self._base_policy = HeuristicTracker(self) if cfg.action_mode == "residual" else None
+        self.nonfinite_actions = 0  # (agent, env) actions that held NaN / inf (nonfinite=zero)
 
         self._make_specs()
         self._alloc_state()
@@ -619,6 +621,23 @@ class AUVTrackingEnv(EnvBase):
         self._last = out
         return out
 
+    def _finite_action(self, action: torch.Tensor) -> torch.Tensor:
+        """Apply the ``nonfinite_action`` policy to a (B, N, 2) action (see EnvConfig)."""
+        bad = ~torch.isfinite(action)
+        if not bool(bad.any()):
+            return action
+        if self.config.nonfinite_action == "error":
+            e, i = (int(v) for v in bad.any(-1).nonzero()[0])
+            raise ConfigError(
+                f"non-finite action {action[e, i].tolist()} for agent auv_{i} in env {e} "
+                "(env.nonfinite_action=zero treats such entries as 0)"
+            )
+        if self.nonfinite_actions == 0:
+            warnings.warn("non-finite actions are treated as 0 (env.nonfinite_action=zero); "
+                          "AUVTrackingEnv.nonfinite_actions counts them", stacklevel=3)  # fmt: skip
+        self.nonfinite_actions += int(bad.any(-1).sum())
+        return torch.where(bad, 0.0, action)
+
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
         cfg, b, n = self.config, self.batch_size[0], self.n_agents
         action = tensordict.get(("agents", "action"))
@@ -628,7 +647,7 @@ class AUVTrackingEnv(EnvBase):
                 f"got {tuple(action.shape)}"
             )
         a = cfg.auv
-        action = action.to(torch.float32).clamp(-1.0, 1.0)
+        action = self._finite_action(action.to(torch.float32)).clamp(-1.0, 1.0)
         if self._base_policy is not None:  # action_mode=residual
             base = self._base_policy.act(tensordict.get(("agents", "observation")))
             action = (base + cfg.residual_scale * action).clamp(-1.0, 1.0)

@@ -14,6 +14,7 @@ from uwmarl.utils import ConfigError
 
 MAX_AGENTS = 8
 ACTION_MODES = ("direct", "residual")
+NONFINITE_ACTIONS = ("error", "zero")
 INTEGRATORS = ("euler", "semi_implicit")
 
 
@@ -86,6 +87,7 @@ def validate_env_config(
     if cfg.action_mode not in ACTION_MODES:
         _fail("action_mode", f"= {cfg.action_mode!r}; choose from {list(ACTION_MODES)}")
     _positive("residual_scale", cfg.residual_scale)
+    _one_of("nonfinite_action", cfg.nonfinite_action, NONFINITE_ACTIONS)
     _positive("start_spacing_m", cfg.start_spacing_m)
     lo, hi = _vec("target_start_range_m", cfg.target_start_range_m, 2)
     if not 0 <= lo <= hi:
@@ -107,8 +109,15 @@ def validate_env_config(
                 "auv_starts_m",
                 f"needs at least n_agents = {n} positions, got {len(cfg.auv_starts_m)}",
             )
+        starts = []
         for i in range(n):
-            check_free(f"auv_starts_m[{i}]", _vec(f"auv_starts_m[{i}]", cfg.auv_starts_m[i], 2))
+            xy = _vec(f"auv_starts_m[{i}]", cfg.auv_starts_m[i], 2)
+            check_free(f"auv_starts_m[{i}]", xy)
+            for j, other in enumerate(starts):  # in contact at the start: every episode ends at once
+                if math.dist(xy, other) <= 2 * cfg.auv.radius_m:
+                    _fail(f"auv_starts_m[{i}]", f"= {list(xy)} is within two hull radii "
+                          f"(2 x auv.radius_m = {2 * cfg.auv.radius_m} m) of auv_starts_m[{j}]")
+            starts.append(xy)
         check_free("target_start_m", _vec("target_start_m", cfg.target_start_m, 2))
 
     a = cfg.auv

@@ -139,10 +139,12 @@ def draw_layouts(base: EnvConfig, s: SuiteConfig) -> list[list[list[float]]]:
 def _layouts(base: EnvConfig, s: SuiteConfig) -> list[Batch]:
     if s.n_layouts < 1:
         raise ConfigError(f"suite.n_layouts={s.n_layouts} must be >= 1")
-    per = max(1, math.ceil(s.episodes / s.n_layouts))
-    return [Batch(dataclasses.replace(_random_start(base), obstacles_m=lay), per,
+    n = min(s.n_layouts, s.episodes)  # the episodes are split as evenly as they go
+    sizes = [s.episodes // n + (i < s.episodes % n) for i in range(n)]
+    lays = draw_layouts(base, dataclasses.replace(s, n_layouts=n))
+    return [Batch(dataclasses.replace(_random_start(base), obstacles_m=lay), m,
                   scenario_seed(s.seed, "layouts", i))
-            for i, lay in enumerate(draw_layouts(base, s))]  # fmt: skip
+            for i, (lay, m) in enumerate(zip(lays, sizes))]  # fmt: skip
 
 
 SCENARIOS: dict[str, Callable[[EnvConfig, SuiteConfig], list[Batch]]] = {

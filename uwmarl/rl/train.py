@@ -232,6 +232,50 @@ def train(
     return row
 
 
+def _flat_hparams(d: dict, prefix: str = "") -> dict:
+    """Nested config -> flat {key: scalar} (lists become strings), as TensorBoard's hparams need."""
+    out = {}
+    for k, v in d.items():
+        key = f"{prefix}{k}"
+        if isinstance(v, dict):
+            out.update(_flat_hparams(v, key + "."))
+        elif v is None or isinstance(v, (list, tuple)):
+            out[key] = str(v)
+        else:
+            out[key] = v
+    return out
+
+
+def train_run(algorithm, env_cfg, train_cfg, eval_cfg, *, seed: int, out_dir,
+              resume=None) -> dict:
+    """A logged training run in ``out_dir``, as ``uwmarl-train`` and the pipeline's policy stage
+    make it: ``run.json`` (algorithm, seed, flat hyper-parameters), TensorBoard under ``tb/``,
+    ``checkpoint.pt`` / ``history.json`` after every epoch, ``metrics.json`` at the end.
+    Returns the metrics (the last history row)."""
+    from torchrl.record.loggers import TensorboardLogger
+
+    from uwmarl.rl.registry import resolve_n_agents
+
+    out = Path(out_dir)
+    if resume is not None and not str(resume).strip():
+        raise ConfigError("resume= is empty; give the PATH of a checkpoint.pt")
+    n = resolve_n_agents(algorithm.name, algorithm.n_agents, env_cfg.n_agents)
+    env_cfg = dataclasses.replace(env_cfg, n_agents=n)
+    torch.set_num_threads(train_cfg.threads)
+    logger = TensorboardLogger(exp_name="tb", log_dir=str(out))
+    hp = _flat_hparams({"algorithm": dataclasses.asdict(algorithm),
+                        "train": dataclasses.asdict(train_cfg),
+                        "env": dataclasses.asdict(env_cfg), "seed": int(seed)})  # fmt: skip
+    logger.log_hparams(hp)
+    atomic_write_json(out / "run.json", {"algorithm": algorithm.name, "seed": int(seed),
+                                         "resume": resume, "hparams": hp})  # fmt: skip
+    row = train_from_config(algorithm, env_cfg, train_cfg, eval_cfg, seed=int(seed),
+                            out_dir=out, resume=resume, logger=logger)  # fmt: skip
+    metrics = {"algorithm": algorithm.name, "seed": int(seed), **row}
+    atomic_write_json(out / "metrics.json", metrics)
+    return metrics
+
+
 def train_from_config(algorithm, env_cfg, train_cfg, eval_cfg, *, seed: int, out_dir, resume=None,
                       logger=None) -> dict:
     """:func:`train` with the ``algorithm`` / ``env`` / ``train`` / ``eval`` config objects (the
