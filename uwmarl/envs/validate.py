@@ -113,7 +113,7 @@ def validate_env_config(
         for i in range(n):
             xy = _vec(f"auv_starts_m[{i}]", cfg.auv_starts_m[i], 2)
             check_free(f"auv_starts_m[{i}]", xy)
-            for j, other in enumerate(starts):  # in contact at the start: every episode ends at once
+            for j, other in enumerate(starts):  # in contact at the start: episodes end at once
                 if math.dist(xy, other) <= 2 * cfg.auv.radius_m:
                     _fail(f"auv_starts_m[{i}]", f"= {list(xy)} is within two hull radii "
                           f"(2 x auv.radius_m = {2 * cfg.auv.radius_m} m) of auv_starts_m[{j}]")
