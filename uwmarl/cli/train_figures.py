@@ -4,7 +4,9 @@
     uwmarl-train-figures runs=outputs/multirun/train/<time>
 
 Writes ``fig6_reward_curves.png``, ``fig7_last_epochs.png`` and ``summary.json`` (per algorithm:
-last-epoch ``eval/`` and ``train/`` means with 95 % CIs over seeds, and Fig 7's statistics).
+last-epoch ``eval/`` and ``train/`` means with 95 % CIs over seeds, Fig 7's statistics for the
+team and the per-AUV reward, and the epoch at which each seed first reaches 90 % of its final
+reward).
 """
 
 from __future__ import annotations
@@ -14,7 +16,15 @@ from pathlib import Path
 from omegaconf import DictConfig
 
 from uwmarl.cli._hydra import cli, run_dir
-from uwmarl.rl.figures import fig6, fig7, last_epochs, load_runs, png_bytes, summary
+from uwmarl.rl.figures import (
+    convergence_epochs,
+    fig6,
+    fig7,
+    last_epochs,
+    load_runs,
+    png_bytes,
+    summary,
+)
 from uwmarl.utils import ConfigError
 from uwmarl.utils.io import atomic_write_bytes, atomic_write_json
 
@@ -29,8 +39,12 @@ def task(cfg: DictConfig) -> None:
     last = int(cfg.last_epochs)
     atomic_write_bytes(out / "fig6_reward_curves.png", png_bytes(fig6(runs)))
     atomic_write_bytes(out / "fig7_last_epochs.png", png_bytes(fig7(runs, last=last)))
-    atomic_write_json(out / "summary.json", {"final": summary(runs),
-                                             "last_epochs": last_epochs(runs, last=last)})
+    atomic_write_json(out / "summary.json", {
+        "final": summary(runs),
+        "last_epochs": last_epochs(runs, last=last),
+        "last_epochs_per_auv": last_epochs(runs, last=last, key="train/agent_reward"),
+        "convergence_epoch": convergence_epochs(runs),
+    })  # fmt: skip
     for algo, rows in runs.items():
         print(f"{algo}: {len(rows)} runs, {min(len(h) for h in rows)} epochs")
 

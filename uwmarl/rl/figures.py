@@ -1,7 +1,9 @@
 """Figs 6-7 and the results table from training run folders (``history.json`` per run).
 
-* Fig 6: mean total (team) reward per epoch for each algorithm, the band a 95 % confidence
-  interval over seeds (Student t);
+* Fig 6: mean total reward per epoch for each algorithm, team reward (summed over AUVs, the
+  paper's) and per-AUV reward side by side, the band a 95 % confidence interval over seeds
+  (Student t); a two-AUV team earning ~2x one AUV is the null expectation, the per-AUV panel is
+  the one that says whether cooperation helps;
 * Fig 7: mean and variance of the total reward over the last ``last`` epochs (50 in the paper),
   per algorithm (mean over seeds, error bar the 95 % CI of that mean);
 * :func:`summary`: final-epoch means with 95 % CIs over seeds of every ``eval/`` and ``train/``
@@ -45,22 +47,48 @@ def _ordered(runs: dict) -> list[str]:
     return [a for a in ORDER if a in runs] + sorted(a for a in runs if a not in ORDER)
 
 
-def fig6(runs: dict, *, key: str = "train/team_reward") -> Figure:
-    fig = Figure(figsize=(6.4, 4.2), dpi=110)
-    ax = fig.add_subplot(1, 1, 1)
-    for algo in _ordered(runs):
-        c = _curves(runs[algo], key)
-        m, h = mean_ci(c)
-        ep = np.arange(1, c.shape[1] + 1)
-        ax.plot(ep, m, label=f"{algo} ({c.shape[0]} seeds)")
-        ax.fill_between(ep, m - h, m + h, alpha=0.25)
-    ax.set_xlabel("epoch")
-    ax.set_ylabel("average total reward per episode")
-    ax.set_title("Fig 6: training reward (band: 95 % CI over seeds)")
-    ax.grid(alpha=0.3)
-    ax.legend()
+KEYS = (("train/team_reward", "team reward (sum over AUVs)"),
+        ("train/agent_reward", "per-AUV reward"))
+
+
+def fig6(runs: dict, *, keys=KEYS) -> Figure:
+    fig = Figure(figsize=(11, 4.2), dpi=110)
+    for i, (key, label) in enumerate(keys):
+        ax = fig.add_subplot(1, len(keys), i + 1)
+        for algo in _ordered(runs):
+            c = _curves(runs[algo], key)
+            m, h = mean_ci(c)
+            ep = np.arange(1, c.shape[1] + 1)
+            ax.plot(ep, m, label=f"{algo} ({c.shape[0]} seeds)")
+            ax.fill_between(ep, m - h, m + h, alpha=0.25)
+        ax.set_xlabel("epoch")
+        ax.set_ylabel(f"average total reward per episode: {label}")
+        ax.set_title(f"Fig 6: {label} (band: 95 % CI over seeds)", fontsize=10)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
     fig.tight_layout()
     return fig
+
+
+def convergence_epochs(runs: dict, *, key: str = "train/team_reward", frac: float = 0.9,
+                       final_epochs: int = 10, smooth: int = 5) -> dict:
+    """{algo: {"epochs": [per seed], "mean", "ci"}}: the first epoch at which a seed's reward
+    (moving average over ``smooth`` epochs) has covered ``frac`` of the way from its first epoch
+    to its final level (mean of the last ``final_epochs``), the paper's "epochs to converge"."""
+    out = {}
+    for algo in _ordered(runs):
+        c = _curves(runs[algo], key)
+        eps = []
+        for row in c:
+            k = max(1, min(smooth, row.size))
+            ma = np.convolve(row, np.ones(k) / k, mode="valid")
+            start, final = row[0], row[-min(final_epochs, row.size):].mean()
+            thr = start + frac * (final - start)
+            hit = np.nonzero(ma >= thr if final >= start else ma <= thr)[0]
+            eps.append(int(hit[0]) + k if hit.size else int(row.size))
+        m, h = mean_ci(np.array(eps, dtype=float))
+        out[algo] = {"epochs": eps, "mean": float(m), "ci": float(h)}
+    return out
 
 
 def last_epochs(runs: dict, *, last: int = 50, key: str = "train/team_reward") -> dict:
@@ -75,20 +103,21 @@ def last_epochs(runs: dict, *, last: int = 50, key: str = "train/team_reward") -
     return out
 
 
-def fig7(runs: dict, *, last: int = 50, key: str = "train/team_reward") -> Figure:
-    s = last_epochs(runs, last=last, key=key)
-    fig = Figure(figsize=(8, 3.6), dpi=110)
-    names = list(s)
-    x = np.arange(len(names))
-    for i, (stat, title) in enumerate((("mean", "mean"), ("var", "variance"))):
-        ax = fig.add_subplot(1, 2, i + 1)
-        ax.bar(x, [s[a][stat] for a in names], yerr=[s[a][f"{stat}_ci"] for a in names],
-               capsize=4, color=["C0", "C1", "C2", "C3", "C4"][: len(names)])  # fmt: skip
-        ax.set_xticks(x, names)
-        n = min(v["epochs"] for v in s.values()) if s else 0
-        ax.set_title(f"Fig 7: {title} of total reward\n(last {n} epochs, 95 % CI over seeds)",
-                     fontsize=10)
-        ax.grid(alpha=0.3, axis="y")
+def fig7(runs: dict, *, last: int = 50, keys=KEYS) -> Figure:
+    fig = Figure(figsize=(11, 6.4), dpi=110)
+    for j, (key, label) in enumerate(keys):
+        s = last_epochs(runs, last=last, key=key)
+        names = list(s)
+        x = np.arange(len(names))
+        for i, (stat, title) in enumerate((("mean", "mean"), ("var", "variance"))):
+            ax = fig.add_subplot(len(keys), 2, 2 * j + i + 1)
+            ax.bar(x, [s[a][stat] for a in names], yerr=[s[a][f"{stat}_ci"] for a in names],
+                   capsize=4, color=["C0", "C1", "C2", "C3", "C4"][: len(names)])  # fmt: skip
+            ax.set_xticks(x, names)
+            n = min(v["epochs"] for v in s.values()) if s else 0
+            ax.set_title(f"Fig 7: {title} of {label}\n(last {n} epochs, 95 % CI over seeds)",
+                         fontsize=9)
+            ax.grid(alpha=0.3, axis="y")
     fig.tight_layout()
     return fig
 

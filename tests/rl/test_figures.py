@@ -1,0 +1,34 @@
+"""Figs 6-7 statistics on synthetic histories with known answers."""
+
+import numpy as np
+import pytest
+
+from uwmarl.rl.figures import convergence_epochs, last_epochs
+
+
+def _runs(curves):
+    return {"masac": [[{"epoch": i + 1, "train/team_reward": float(v),
+                        "train/agent_reward": float(v) / 2} for i, v in enumerate(c)]
+                      for c in curves]}  # fmt: skip
+
+
+def test_convergence_epoch_of_a_ramp():
+    # 0 for 10 epochs, then +10 per epoch up to 100 at epoch 20, flat after: 90 % of the way is 90,
+    # reached by the 5-epoch moving average at epoch 22 (mean of 70, 80, 90, 100, 100 = 88 at 21,
+    # of 80, 90, 100, 100, 100 = 94 at 22)
+    ramp = [0] * 10 + list(range(10, 101, 10)) + [100] * 20
+    out = convergence_epochs(_runs([ramp, ramp]))["masac"]
+    assert out["epochs"] == [22, 22] and out["ci"] == 0
+    # a seed that never gets there reports the run length
+    assert convergence_epochs(_runs([[0] * 20]))["masac"]["epochs"] in ([1], [5])
+
+
+def test_last_epochs_mean_and_variance():
+    rng = np.random.default_rng(0)
+    curves = [rng.normal(5.0, 2.0, 60) for _ in range(3)]
+    s = last_epochs(_runs(curves), last=50)["masac"]
+    want = np.mean([c[-50:].mean() for c in curves])
+    assert s["mean"] == pytest.approx(want) and s["epochs"] == 50
+    assert s["var"] == pytest.approx(np.mean([c[-50:].var(ddof=1) for c in curves]))
+    per_auv = last_epochs(_runs(curves), last=50, key="train/agent_reward")["masac"]
+    assert per_auv["mean"] == pytest.approx(want / 2)
