@@ -15,6 +15,9 @@ seed: 0
 device: cpu
 
 hydra:
+  callbacks:
+    sweep_summary:  # sweep_summary.json in the sweep folder; non-zero exit if a job failed
+      _target_: uwmarl.cli._hydra.SweepSummary
   job:
     chdir: false
   run:

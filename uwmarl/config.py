@@ -10,8 +10,11 @@ Each stage keeps its schema next to its code (``uwmarl/<stage>/config.py``) and 
 
 from __future__ import annotations
 
+import dataclasses
+import math
+import re
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, ClassVar
 
 from hydra.core.config_store import ConfigStore
 from omegaconf import DictConfig, OmegaConf
@@ -38,6 +41,10 @@ class PhysicsConfig:
     """Dipole heading in rad, 0 = x-directed."""
     source_depth_m: float = 5.0
     """Target (dipole) depth below the sea surface in m."""
+
+    RANGES: ClassVar[dict[str, str]] = {"freq_hz": "(0,)", "depth_m": "[0,)",
+                                        "conductivity_s_per_m": "(0,)", "moment_am": "(0,)",
+                                        "source_depth_m": "[0,)"}  # fmt: skip
 
     def field_kwargs(self) -> dict:
         """Validated keyword arguments for :func:`uwmarl.physics.hed_field` / ``FieldTable``.
@@ -125,6 +132,13 @@ class DataConfig:
     """Where generated datasets are cached (key = hash of every value that affects them);
     ``null`` = generate every time."""
 
+    RANGES: ClassVar[dict[str, str]] = {
+        "n_lines": "[1,)", "sensors_per_line": "[1,)", "noise_eta": "[0,)",
+        "noise_floor_v_per_m": "[0,)", "cell_m": "(0,)", "n_train": "[1,)", "n_val": "[1,)",
+        "n_test": "[1,)", "seed": "[0,)", "moment_range_am": "(0,)",
+        "seabed_conductivity_range_s_per_m": "(0,)", "water_depth_range_m": "(0,)",
+        "n_nuisance_models": "[1,)"}  # fmt: skip
+
 
 @dataclass
 class FieldConfig:
@@ -133,6 +147,65 @@ class FieldConfig:
     n_sources: int = 401
     """Source positions along the x-axis across the site."""
     plot: bool = True
+
+    RANGES: ClassVar[dict[str, str]] = {"n_sources": "[2,)"}
+
+
+_RANGE = re.compile(r"^\s*([\[(])\s*([^,]*)\s*,\s*([^\])]*)\s*([\])])\s*$")
+
+
+def _bound(text: str) -> float | None:
+    text = text.strip()
+    return None if text in ("", "inf", "-inf") else float(text)
+
+
+def check_range(key: str, value: Any, spec: str) -> None:
+    """Raise ``ConfigError("<key>=<value>: must be ...")`` unless ``value`` lies in ``spec``.
+
+    ``spec``: an interval ``[lo, hi]`` / ``(lo, hi)`` / ``[lo, )`` (either end open or closed, an
+    empty end unbounded). Numbers must be finite whatever the spec.
+    """
+    from uwmarl.utils.errors import ConfigError
+
+    shown, value = value, float(value)
+    if not math.isfinite(value):
+        raise ConfigError(f"{key}={shown}: must be a finite number")
+    m = _RANGE.match(spec)
+    if m is None:  # a schema bug, not a user error
+        raise ValueError(f"bad range spec {spec!r} for {key}")
+    lo_br, lo, hi, hi_br = m.group(1), _bound(m.group(2)), _bound(m.group(3)), m.group(4)
+    ok = (lo is None or (value >= lo if lo_br == "[" else value > lo)) and (
+        hi is None or (value <= hi if hi_br == "]" else value < hi))
+    if not ok:
+        parts = []
+        if lo is not None:
+            parts.append(f"{'>=' if lo_br == '[' else '>'} {lo:g}")
+        if hi is not None:
+            parts.append(f"{'<=' if hi_br == ']' else '<'} {hi:g}")
+        raise ConfigError(f"{key}={shown}: must be {' and '.join(parts)}")
+
+
+def check_ranges(obj: Any, prefix: str) -> None:
+    """Check every number of a config dataclass (recursively) against the ``RANGES`` its class
+    declares next to its fields (``{field: spec}``, see :func:`check_range`); every number, and
+    every number in a list, must be finite. ``prefix`` is the config key of ``obj``
+    (``algorithm``), so the error names the key the user typed (``algorithm.batch_size``)."""
+    ranges = getattr(type(obj), "RANGES", {})
+    for f in dataclasses.fields(obj):
+        value, key = getattr(obj, f.name), f"{prefix}.{f.name}"
+        if dataclasses.is_dataclass(value):
+            check_ranges(value, key)
+            continue
+        spec = ranges.get(f.name)
+        values = [(key, value)]
+        if isinstance(value, (list, tuple)):
+            values = [(f"{key}[{i}]", v) for i, v in enumerate(value)]
+            values += [(f"{key}[{i}][{j}]", w) for i, v in enumerate(value)
+                       if isinstance(v, (list, tuple)) for j, w in enumerate(v)]  # fmt: skip
+        for k, v in values:
+            if isinstance(v, bool) or not isinstance(v, (int, float)):
+                continue
+            check_range(k, v, "(,)" if spec is None else spec)
 
 
 def register_all() -> None:

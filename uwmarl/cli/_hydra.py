@@ -1,25 +1,49 @@
 """Shared plumbing for the Hydra entry points.
 
-* the config path (``conf/`` at the repository root, or the copy next to the package),
-* :func:`cli` wraps a task function: a :class:`~uwmarl.utils.errors.ConfigError` (or another
-  ``ValueError`` raised by input validation) is printed as one line and exits with status 2,
-  and the run folder is printed last.
+* the config path (``conf/`` at the repository root, or the copy next to the package);
+* :func:`cli` builds a console-script ``main`` around a task function ``task(cfg)``:
+
+  1. **Before any work** (and before any job of a sweep starts) the command line is composed once
+     per sweep combination and every typed config node is validated (:func:`precheck`): Hydra's
+     own errors (unknown key, unknown group option, wrong type, bad override syntax) and values
+     outside a schema's declared ``RANGES`` become one line, ``error: ...``, exit status 2. With
+     ``HYDRA_FULL_ERROR=1`` Hydra's full message is shown instead.
+  2. A :class:`~uwmarl.utils.errors.ConfigError` (or another ``ValueError`` raised by input
+     validation) inside the task is printed as one line and exits with status 2; the run folder
+     is printed last.
+  3. **Sweeps keep going.** In a multirun a failing job writes ``status.json`` (``failed`` and a
+     one-line reason) into its folder and the sweep goes on; every job that ends writes
+     ``status.json`` (``ok``). When the sweep ends, :class:`SweepSummary` writes
+     ``sweep_summary.json`` into the sweep folder and the command exits with status 1 and the
+     count of failed jobs if any failed.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import functools
+import itertools
+import json
+import os
 import sys
+import traceback
 from collections.abc import Callable
 from pathlib import Path
 
 import hydra
 from hydra.core.hydra_config import HydraConfig
-from omegaconf import DictConfig
+from hydra.experimental.callback import Callback
+from hydra.types import RunMode
+from omegaconf import DictConfig, OmegaConf
 
-from uwmarl.config import register_all
+from uwmarl.config import check_ranges, register_all
 
 CONF_DIR = str(Path(__file__).resolve().parents[2] / "conf")
+MAX_PRECHECK = 256  # sweep combinations composed up front (larger sweeps check the first ones)
+_PASS_THROUGH = ("--help", "-h", "--hydra-help", "--info", "-i", "--cfg", "-c", "--resolve",
+                 "--shell-completion", "-sc", "--package", "-p", "--config-path", "-cp",
+                 "--config-name", "-cn", "--config-dir", "-cd", "--experimental-rerun")  # fmt: skip
+_failed_jobs: list[int] = []  # set by SweepSummary in the process that launched the sweep
 
 
 def run_dir() -> Path:
@@ -27,18 +51,148 @@ def run_dir() -> Path:
     return Path(HydraConfig.get().runtime.output_dir)
 
 
+def one_line(exc: BaseException) -> str:
+    """A Hydra / OmegaConf error as one line: what failed and why (the cause's first line), and
+    for an unknown group option the options there are."""
+    text = str(exc)
+    lines = [ln.strip() for ln in text.splitlines() if ln.strip()]
+    head = lines[0] if lines else type(exc).__name__
+    if "Available options in" in text:
+        opts = [ln.strip() for ln in text.split("Available options in", 1)[1].splitlines()[1:]]
+        opts = list(itertools.takewhile(lambda x: x and ":" not in x, opts))
+        opts = [o for o in opts if not o.endswith("_schema")]
+        return f"{head}; choose from: {', '.join(opts)}" if opts else head
+    cause = exc.__cause__
+    if cause is not None and str(cause).strip():
+        return f"{head}: {str(cause).strip().splitlines()[0]}"
+    return head
+
+
+def validate_tree(cfg: DictConfig) -> None:
+    """Validate every typed node of a composed config once: declared ranges and finiteness
+    (:func:`uwmarl.config.check_ranges`), then the env's and the suite's own checks."""
+    from uwmarl.config import to_object
+
+    for key in cfg:
+        node = cfg[key]
+        if not OmegaConf.is_config(node) or OmegaConf.get_type(node) in (dict, list, None):
+            continue
+        obj = to_object(node)
+        if not dataclasses.is_dataclass(obj):
+            continue
+        check_ranges(obj, str(key))
+        from uwmarl.envs.config import EnvConfig
+
+        if isinstance(obj, EnvConfig):
+            from uwmarl.envs.validate import validate_env_config
+
+            validate_env_config(obj)
+        if type(obj).__name__ == "SuiteConfig":
+            from uwmarl.rl.suite import validate_suite
+
+            validate_suite(obj)
+
+
+def _combinations(overrides: list[str], multirun: bool) -> list[list[str]]:
+    if not multirun:
+        return [overrides]
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    parsed = OverridesParser.create().parse_overrides(overrides)
+    choices = [[f"{o.get_key_element()}={v}" for v in o.sweep_string_iterator()]
+               if o.is_sweep_override() else [o.input_line] for o in parsed]  # fmt: skip
+    return [list(c) for c in itertools.islice(itertools.product(*choices), MAX_PRECHECK)]
+
+
+def precheck(config_name: str, args: list[str]) -> str | None:
+    """Compose ``args`` (each sweep combination with ``-m``) and validate: the one-line message
+    of the first problem, or ``None``."""
+    if any(a.split("=", 1)[0] in _PASS_THROUGH for a in args):
+        return None
+    multirun = any(a in ("-m", "--multirun") for a in args)
+    overrides = [a for a in args if not a.startswith("-")]
+    from hydra import compose, initialize_config_dir
+    from hydra.errors import HydraException
+    from omegaconf.errors import OmegaConfBaseException
+
+    try:
+        combos = _combinations(overrides, multirun)
+        with initialize_config_dir(config_dir=CONF_DIR, version_base="1.3"):
+            for combo in combos:
+                cfg = compose(config_name=config_name, overrides=combo)
+                validate_tree(cfg)
+    except ValueError as exc:  # ConfigError and other validation errors
+        return str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+    except (HydraException, OmegaConfBaseException) as exc:
+        return one_line(exc)
+    return None
+
+
+class SweepSummary(Callback):
+    """At the end of a multirun: ``sweep_summary.json`` (each job's status and reason) in the
+    sweep folder, and the failed count for the exit status."""
+
+    def on_multirun_end(self, config: DictConfig, **kwargs) -> None:
+        sweep = Path(str(config.hydra.sweep.dir))
+        jobs = []
+        for status in sorted(sweep.glob("*/status.json")):
+            try:
+                jobs.append({"job": status.parent.name, **json.loads(status.read_text())})
+            except (OSError, ValueError):
+                jobs.append({"job": status.parent.name, "status": "unknown"})
+        failed = [j for j in jobs if j.get("status") != "ok"]
+        from uwmarl.utils.io import atomic_write_json
+
+        atomic_write_json(sweep / "sweep_summary.json",
+                          {"jobs": len(jobs), "failed": len(failed), "status": jobs})
+        if failed:
+            print(f"error: {len(failed)} of {len(jobs)} sweep jobs failed; see "
+                  f"{sweep / 'sweep_summary.json'}", file=sys.stderr)  # fmt: skip
+            _failed_jobs.append(len(failed))
+
+
+def _status(status: str, reason: str | None = None) -> None:
+    from uwmarl.utils.io import atomic_write_json
+
+    atomic_write_json(run_dir() / "status.json", {"status": status, "reason": reason})
+
+
 def cli(task: Callable[[DictConfig], object], *, config_name: str = "config") -> Callable[[], None]:
-    """Build a console-script ``main`` around ``task(cfg)``."""
+    """Build a console-script ``main`` around ``task(cfg)`` (see the module docstring)."""
     register_all()
 
     @hydra.main(config_path=CONF_DIR, config_name=config_name, version_base="1.3")
     @functools.wraps(task)
     def _main(cfg: DictConfig) -> None:
+        multirun = HydraConfig.get().mode == RunMode.MULTIRUN
         try:
             task(cfg)
         except ValueError as exc:  # ConfigError and validation errors: one line, no traceback
             print(f"error: {exc}", file=sys.stderr)
-            sys.exit(2)
+            if not multirun:
+                sys.exit(2)
+            _status("failed", str(exc).splitlines()[0])
+            return
+        except Exception as exc:  # noqa: BLE001 - in a sweep a crash must not stop the others
+            if not multirun:
+                raise
+            traceback.print_exc()
+            first = str(exc).splitlines()[0] if str(exc) else ""
+            _status("failed", f"{type(exc).__name__}: {first}")
+            return
+        if multirun:
+            _status("ok")
         print(run_dir())
 
-    return _main
+    def main() -> None:
+        error = precheck(config_name, sys.argv[1:])
+        if error is not None and os.environ.get("HYDRA_FULL_ERROR") != "1":
+            print(f"error: {error}", file=sys.stderr)
+            sys.exit(2)
+        _failed_jobs.clear()
+        _main()
+        if _failed_jobs:
+            sys.exit(1)
+
+    main.__wrapped__ = task
+    return main

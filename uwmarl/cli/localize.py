@@ -81,3 +81,7 @@ def figures_main() -> None:
     """``uwmarl-localize-figures runs=DIR``: ``uwmarl-localize mode=figures runs=DIR``."""
     sys.argv = [sys.argv[0], "localizer.mode=figures", *_expand_short(sys.argv[1:])]
     _main()
+
+
+if __name__ == "__main__":
+    main()

@@ -27,6 +27,7 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
+from typing import ClassVar
 
 import torch
 from omegaconf import DictConfig
@@ -53,6 +54,10 @@ class PipelineConfig:
     """Env steps between localizer estimates (the estimate is held in between)."""
     suite_episodes: int | None = None
     """Episodes per suite scenario (``None``: ``suite.episodes``; ``profile=quick`` shrinks it)."""
+
+    RANGES: ClassVar[dict[str, str]] = {"localizer_epochs": "[1,)", "localizer_n_train": "[1,)",
+                                        "refresh_every": "[1,)", "threads": "[1,)",
+                                        "suite_episodes": "[2,)"}  # fmt: skip
     threads: int = 1
     """torch threads for every stage."""
 

@@ -9,6 +9,7 @@ whole recipe. Registered at import as ``localizer/localizer_schema``.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 from uwmarl.config import register
 
@@ -61,6 +62,12 @@ class LocalizerConfig:
     """Checkpoint file for ``mode=eval`` (a run's ``checkpoints/best.pt``)."""
     runs: str | None = None
     """``mode=figures``: a run folder or a multirun folder holding run folders."""
+
+    RANGES: ClassVar[dict[str, str]] = {
+        "channels": "[1,)", "kernels": "[1,)", "hidden": "[1,)", "rnn_hidden": "[1,)",
+        "rnn_layers": "[1,)", "epochs": "[1,)", "batch_size": "[1,)", "lr": "(0,)",
+        "adam_eps": "(0,)", "weight_decay": "[0,)", "eval_batch_size": "[1,)",
+        "n_inversion": "[0,)", "n_crlb": "[0,)", "num_threads": "[0,)"}  # fmt: skip
 
 
 register("localizer", LocalizerConfig)

@@ -9,6 +9,7 @@ hidden 256, 100 epochs); everything else is documented at its field.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 from uwmarl.config import register
 
@@ -73,6 +74,13 @@ class AlgorithmConfig:
     critic_coef: float = 1.0
     """PPO value-loss weight."""
 
+    RANGES: ClassVar[dict[str, str]] = {
+        "n_agents": "[1,8]", "hidden": "[1,)", "depth": "[1,)", "lr": "(0,)", "gamma": "[0,1]",
+        "tau": "(0,1]", "alpha": "(0,)", "buffer_size": "[1,)", "batch_size": "[1,)",
+        "updates_per_frame": "[0,)", "warmup_frames": "[0,)", "grad_clip": "(0,)",
+        "reward_scale": "(0,)", "clip_epsilon": "(0,)", "gae_lambda": "[0,1]",
+        "ppo_epochs": "[1,)", "entropy_coef": "[0,)", "critic_coef": "[0,)"}  # fmt: skip
+
 
 @dataclass
 class TrainConfig:
@@ -106,6 +114,11 @@ class TrainConfig:
     progress: bool = True
     """Show a progress bar (frames, reward, speed)."""
 
+    RANGES: ClassVar[dict[str, str]] = {
+        "epochs": "[1,)", "num_envs": "[1,)", "steps_per_epoch": "[1,)", "steps_per_batch": "[1,)",
+        "warmup_noise": "[0,)", "eval_every": "[0,)", "figure_every": "[0,)",
+        "threads": "[1,)"}  # fmt: skip
+
 
 @dataclass
 class EvalConfig:
@@ -120,6 +133,9 @@ class EvalConfig:
     ``seed`` only)."""
     max_steps: int | None = None
     """Episode horizon in steps (``None``: ``env.max_steps``)."""
+
+    RANGES: ClassVar[dict[str, str]] = {"episodes": "[1,)", "seed": "[0,)", "seeds": "[1,)",
+                                        "max_steps": "[1,)"}  # fmt: skip
 
 
 @dataclass
@@ -154,6 +170,11 @@ class SuiteConfig:
     """``layouts``: surface-to-surface gap between obstacles (and to the walls), at least (m)."""
     n_agents: int | None = None
     """Reference policies: AUV count (``None``: ``env.n_agents``); checkpoints use their own."""
+
+    RANGES: ClassVar[dict[str, str]] = {
+        "episodes": "[2,)", "seed": "[0,)", "horizon": "[1,)", "force_noise_std": "[0,)",
+        "evasive_speed_mps": "(0,)", "flee_radius_m": "(0,)", "n_layouts": "[1,)",
+        "layout_min_shift_m": "[0,)", "layout_min_gap_m": "(0,)", "n_agents": "[1,8]"}  # fmt: skip
 
 
 register("algorithm", AlgorithmConfig)
