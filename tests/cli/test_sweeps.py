@@ -45,3 +45,20 @@ def test_parallel_launchers_run_two_training_jobs(tmp_path, launcher):
     assert seeds == [0, 1]
     for p in jobs:
         assert (p / "checkpoint.pt").is_file() and (p / "history.json").is_file()
+
+
+def test_a_failing_job_does_not_stop_the_sweep(tmp_path):
+    """Job 0 fails (no checkpoint given), job 1 still runs; the summary names the failure and the
+    sweep exits 1."""
+    res = subprocess.run([sys.executable, "-m", "uwmarl.cli.eval", "-m", "profile=quick",
+                          "eval.seeds=1", "policy=checkpoint,heuristic"], cwd=tmp_path,
+                         capture_output=True, text=True, timeout=300)  # fmt: skip
+    assert res.returncode == 1, res.stderr[-2000:]
+    assert "1 of 2 sweep jobs failed" in res.stderr
+    jobs = _job_dirs(tmp_path, "eval")
+    assert json.loads((jobs[0] / "status.json").read_text())["status"] == "failed"
+    assert "checkpoint= is required" in json.loads((jobs[0] / "status.json").read_text())["reason"]
+    assert json.loads((jobs[1] / "status.json").read_text())["status"] == "ok"
+    assert (jobs[1] / "metrics.json").is_file()
+    summary = json.loads((jobs[0].parent / "sweep_summary.json").read_text())
+    assert summary["jobs"] == 2 and summary["failed"] == 1
