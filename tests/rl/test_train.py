@@ -47,9 +47,7 @@ def _flat_state(state: dict) -> dict[str, torch.Tensor]:
             for k, v in obj.items():
                 walk(f"{prefix}/{k}", v)
     walk("", {k: state[k] for k in ("learner", "rng")})
-    # the replay storage is allocated to capacity; only its filled rows are data
-    n = int(state["learner"]["buffer"]["_storage"]["_len"]) if "buffer" in state["learner"] else 0
-    return {k: (v[:n] if "/_storage/_storage/" in k else v) for k, v in out.items()}
+    return out
 
 
 @pytest.mark.parametrize("name", ["masac", "ppo"])
@@ -69,6 +67,25 @@ def test_resume_k_plus_k_equals_2k(name, tmp_path):
     strip = [{k: v for k, v in r.items() if not k.startswith("time/")} for r in a["history"]]
     strip_b = [{k: v for k, v in r.items() if not k.startswith("time/")} for r in b["history"]]
     assert json.dumps(strip) == json.dumps(strip_b)
+
+
+def test_identical_runs_give_identical_checkpoint_bytes(tmp_path):
+    """The checkpoint holds the filled replay rows only (no uninitialised memory): two identical
+    runs serialise to the same bytes, timings aside."""
+    import io
+
+    cfg = quick("train.epochs=1", "train.eval_every=0")
+    blobs = []
+    for run in ("a", "b"):
+        train(**train_kwargs(cfg, tmp_path / run))
+        state = load_verified(tmp_path / run / CHECKPOINT)
+        assert state["kind"] == "uwmarl.training-checkpoint" and state["version"] == 1
+        n = state["learner"]["buffer"]["len"]
+        assert 0 < n < 5000 and state["learner"]["buffer"]["rows"].shape[0] == n
+        buf = io.BytesIO()
+        torch.save({k: state[k] for k in ("learner", "rng", "algorithm", "env")}, buf)
+        blobs.append(buf.getvalue())
+    assert blobs[0] == blobs[1]
 
 
 def test_non_finite_loss_stops_and_keeps_last_good_checkpoint(tmp_path, monkeypatch):

@@ -27,7 +27,7 @@ from tqdm import tqdm
 
 from uwmarl.localization.layout import LabelGrid, check_site, sensor_positions
 from uwmarl.utils.errors import ConfigError
-from uwmarl.utils.io import atomic_torch_save, load_verified
+from uwmarl.utils.io import atomic_torch_save, load_artifact, stamp
 
 SPLITS = ("train", "val", "test")
 SAMPLINGS = ("uniform", "centres")
@@ -282,14 +282,18 @@ def load_split(
     path = _cache_path(cache_dir, params)
     if path.exists():
         try:
-            payload = load_verified(path, what="dataset cache")
+            payload = load_artifact(path, "uwmarl.dataset-cache")
             if payload.get("params") != params:
                 raise ConfigError(f"dataset cache {path} was made with other parameters")
             return payload["data"]
         except ConfigError as exc:
             print(f"warning: {exc}; regenerating it", file=sys.stderr)
     data = generate_split(spec, split=split, n=n, seed=seed, progress=progress)
-    atomic_torch_save({"params": params, "data": data}, path)
+    try:
+        atomic_torch_save(stamp({"params": params, "data": data}, "uwmarl.dataset-cache"), path)
+    except OSError as exc:
+        raise ConfigError(f"data.cache_dir={cache_dir}: cannot write the dataset cache "
+                          f"({exc.strerror or exc})") from None  # fmt: skip
     return data
 
 

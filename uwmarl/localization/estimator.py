@@ -17,9 +17,9 @@ from uwmarl.localization.dataset import DatasetSpec
 from uwmarl.localization.evaluate import position_estimates
 from uwmarl.localization.features import make_features
 from uwmarl.localization.models import build_model
-from uwmarl.localization.pipeline import CHECKPOINT_FORMAT
+from uwmarl.localization.pipeline import CHECKPOINT_KIND
 from uwmarl.utils.errors import ConfigError
-from uwmarl.utils.io import load_verified
+from uwmarl.utils.io import load_artifact
 
 ESTIMATES = ("mean", "centre")
 
@@ -48,9 +48,7 @@ class TrainedLocalizer:
                  estimate: str = "mean"):
         if estimate not in ESTIMATES:
             raise ConfigError(f"localizer estimate must be one of {ESTIMATES}, got '{estimate}'")
-        ckpt = load_verified(path, what="localizer checkpoint")
-        if not isinstance(ckpt, dict) or ckpt.get("format") != CHECKPOINT_FORMAT:
-            raise ConfigError(f"checkpoint {path} is not a uwmarl localizer checkpoint")
+        ckpt = load_artifact(path, CHECKPOINT_KIND)
         self.spec = spec_from_checkpoint(ckpt)
         self.grid = self.spec.grid()
         self.representation = ckpt["representation"]

@@ -35,9 +35,9 @@ from uwmarl.localization.models import build_model
 from uwmarl.localization.train import RECIPE_KEYS, train
 from uwmarl.physics import data_vector
 from uwmarl.utils.errors import ConfigError
-from uwmarl.utils.io import load_verified
+from uwmarl.utils.io import load_artifact, load_verified, stamp
 
-CHECKPOINT_FORMAT = 1
+CHECKPOINT_KIND = "uwmarl.localizer-checkpoint"
 
 
 @dataclass(frozen=True)
@@ -115,15 +115,14 @@ class DataPlan:
 
 def _meta(plan: DataPlan, name: str, kwargs: dict) -> dict:
     """What a checkpoint must record to be rebuilt and checked against new data."""
-    return {
-        "format": CHECKPOINT_FORMAT,
+    return stamp({
         "model": name,
         "kwargs": kwargs,
         "input_shape": list(plan.input_shape),
         "representation": plan.representation,
         "grid": plan.spec.grid().as_dict(),
         "spec": plan.spec.cache_params("train", plan.n_train, plan.seed),
-    }
+    }, CHECKPOINT_KIND)
 
 
 def train_run(
@@ -216,9 +215,7 @@ def load_checkpoint(path: str | None, plan: DataPlan, *, name: str | None) -> nn
     """
     if not path:
         raise ConfigError("mode=eval needs checkpoint=PATH (a run's checkpoints/best.pt)")
-    ckpt = load_verified(path, what="checkpoint")
-    if not isinstance(ckpt, dict) or ckpt.get("format") != CHECKPOINT_FORMAT:
-        raise ConfigError(f"checkpoint {path} is not a uwmarl localizer checkpoint")
+    ckpt = load_artifact(path, CHECKPOINT_KIND)
     if name is not None and ckpt["model"] != name:
         raise ConfigError(
             f"checkpoint {path} holds a '{ckpt['model']}' model, localizer is '{name}'"

@@ -221,7 +221,7 @@ class OffPolicyLearner:
         return {
             "loss": self.loss.state_dict(),
             "optimisers": {k: o.state_dict() for k, o in self.optimisers.items()},
-            "buffer": self.buffer.state_dict(),
+            "buffer": buffer_state(self.buffer),
             "counters": {"frames": self.frames, "updates": self.updates, "credit": self._credit},
         }
 
@@ -229,9 +229,29 @@ class OffPolicyLearner:
         self.loss.load_state_dict(state["loss"])
         for k, o in self.optimisers.items():
             o.load_state_dict(state["optimisers"][k])
-        self.buffer.load_state_dict(state["buffer"])
+        load_buffer_state(self.buffer, state["buffer"])
         c = state["counters"]
         self.frames, self.updates, self._credit = c["frames"], c["updates"], c["credit"]
+
+
+def buffer_state(buffer: TensorDictReplayBuffer) -> dict:
+    """The filled rows of a uniform replay buffer and its write cursor: what exact resume needs,
+    without the unwritten (uninitialised) part of the storage, so identical runs give identical
+    checkpoint bytes."""
+    n = len(buffer.storage)
+    return {"rows": buffer.storage._storage[:n].clone() if n else None, "len": n,
+            "writer": buffer._writer.state_dict()}  # fmt: skip
+
+
+def load_buffer_state(buffer: TensorDictReplayBuffer, state: dict) -> None:
+    """Inverse of :func:`buffer_state` on a fresh buffer of the same capacity (rows keep their
+    storage indices, so sampling continues exactly)."""
+    if "rows" not in state:  # checkpoints written before: the storage's own state
+        buffer.load_state_dict(state)
+        return
+    if state["len"]:
+        buffer.storage.set(torch.arange(state["len"]), state["rows"])
+    buffer._writer.load_state_dict(state["writer"])
 
 
 def off_policy_kwargs(params) -> dict:

@@ -27,10 +27,11 @@ from uwmarl.envs import AUVTrackingEnv, HeuristicTracker
 from uwmarl.rl.evaluate import NoisyPolicy, eval_env_config, run_episodes
 from uwmarl.rl.metrics import EpisodeStats, summarise
 from uwmarl.rl.registry import TrainingDiverged, build_learner
-from uwmarl.utils import ConfigError, atomic_torch_save, atomic_write_json, load_verified
+from uwmarl.utils import ConfigError, atomic_torch_save, atomic_write_json
+from uwmarl.utils.io import load_artifact, stamp
 
 CHECKPOINT = "checkpoint.pt"
-FORMAT = 1
+KIND = "uwmarl.training-checkpoint"
 
 
 def epoch_seed(seed: int, epoch: int) -> int:
@@ -49,23 +50,20 @@ def _flat(prefix: str, d: dict) -> dict[str, float]:
 
 
 def _state_of(learner, *, algorithm: dict, env: dict, epoch: int, history: list) -> dict:
-    return {
-        "format": FORMAT,
+    return stamp({
         "algorithm": algorithm,
         "env": env,
         "epoch": epoch,
         "learner": learner.state_dict(),
         "rng": {"torch": torch.get_rng_state()},
         "history": history,
-    }
+    }, KIND)
 
 
 def load_checkpoint(path: str | Path, *, algorithm: str | None = None) -> dict:
     """A verified checkpoint; ConfigError (naming the file) if missing, corrupt or of another
     algorithm than ``algorithm``."""
-    state = load_verified(path, what="checkpoint")
-    if not isinstance(state, dict) or state.get("format") != FORMAT:
-        raise ConfigError(f"checkpoint {path} is not a uwmarl training checkpoint")
+    state = load_artifact(path, KIND)
     if algorithm is not None and state["algorithm"]["name"] != algorithm:
         raise ConfigError(
             f"checkpoint {path} was trained with algorithm={state['algorithm']['name']}, "

@@ -27,11 +27,22 @@ def _umask() -> int:
     return mask
 
 
+def _remove_orphans(path: Path) -> None:
+    """Temporary files of earlier writes of ``path`` that were interrupted (kill -9): removed."""
+    for tmp in path.parent.glob(f".{path.name}.*.tmp"):
+        try:
+            tmp.unlink()
+        except OSError:
+            pass
+
+
 def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> None:
     """Write ``data`` to ``path`` atomically (temp file + fsync + rename), with the permissions
-    a plain ``open`` would give (0666 less the umask)."""
+    a plain ``open`` would give (0666 less the umask). Temporary files that an interrupted earlier
+    write of the same path left behind are removed first."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
+    _remove_orphans(path)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
         os.fchmod(fd, 0o666 & ~_umask())
@@ -82,6 +93,50 @@ def atomic_torch_save(obj: Any, path: str | os.PathLike) -> str:
     atomic_write_bytes(path, data)
     atomic_write_bytes(_sidecar(path), (digest + "\n").encode())
     return digest
+
+
+#: the kinds of file uwmarl writes and reads back: kind -> (description, current version)
+KINDS = {
+    "uwmarl.training-checkpoint": ("a training checkpoint (uwmarl-train)", 1),
+    "uwmarl.localizer-checkpoint": ("a localizer checkpoint (uwmarl-localize)", 1),
+    "uwmarl.dataset-cache": ("a localization dataset cache", 1),
+}
+
+
+def stamp(obj: dict, kind: str) -> dict:
+    """``obj`` with its ``kind`` and the kind's current ``version`` (see :data:`KINDS`)."""
+    return {**obj, "kind": kind, "version": KINDS[kind][1]}
+
+
+def kind_of(obj: Any) -> tuple[str | None, int | None]:
+    """(kind, version) of a loaded payload; files written before kinds existed are recognised
+    by their keys (all of them version 1)."""
+    if not isinstance(obj, dict):
+        return None, None
+    if "kind" in obj:
+        return obj["kind"], obj.get("version")
+    if obj.get("format") == 1 and "learner" in obj:
+        return "uwmarl.training-checkpoint", 1
+    if obj.get("format") == 1 and "state_dict" in obj and "model" in obj:
+        return "uwmarl.localizer-checkpoint", 1
+    if set(obj) == {"params", "data"}:
+        return "uwmarl.dataset-cache", 1
+    return None, None
+
+
+def load_artifact(path: str | os.PathLike, kind: str) -> dict:
+    """A verified file of ``kind``: ConfigError naming the file, what it is and what was expected
+    when it is another kind, not a uwmarl file, or of a version this code does not read."""
+    what, version = KINDS[kind]
+    obj = load_verified(path, what=what.split(" (")[0].removeprefix("a "))
+    found, ver = kind_of(obj)
+    if found != kind:
+        got = KINDS[found][0] if found in KINDS else "not a uwmarl file"
+        raise ConfigError(f"{path} is {got}; expected {what}")
+    if ver != version:
+        raise ConfigError(f"{path} is {what} of version {ver}; this uwmarl reads version "
+                          f"{version}")  # fmt: skip
+    return obj
 
 
 def load_verified(path: str | os.PathLike, *, what: str = "file") -> Any:
