@@ -35,7 +35,7 @@ from omegaconf import DictConfig
 from uwmarl.cli._hydra import cli, run_dir
 from uwmarl.config import register, to_object
 from uwmarl.utils import ConfigError
-from uwmarl.utils.io import atomic_write_json, atomic_write_text
+from uwmarl.utils.io import atomic_write_bytes, atomic_write_json, atomic_write_text
 
 
 @dataclass
@@ -170,7 +170,13 @@ def task(cfg: DictConfig) -> None:
     table = markdown_table(tables)
     atomic_write_text(out / "suite.md", table)
     if fig is not None:
-        render_episode(fig[0], fig[1], png=out / "trajectory.png")
+        from uwmarl.envs.render import episode_from_rollout, fig8_figure, png_bytes
+
+        episode = episode_from_rollout(fig[0])
+        figure = fig8_figure(fig[1], episode, dt_s=fused_cfg.auv.dt_s,
+                             title=f"Fig 8: {pol.label} with the trained localizer (Table I)")
+        atomic_write_bytes(out / "trajectory.png", png_bytes(figure))
+        render_episode(fig[0], fig[1], gif=out / "trajectory.gif", every=10)
     print(table, end="")
 
 

@@ -106,7 +106,36 @@ def episode_figure(scene: dict, episode: dict[str, np.ndarray], t: int | None = 
     return fig
 
 
-def _png_bytes(fig: Figure) -> bytes:
+def fig8_figure(scene: dict, episode: dict[str, np.ndarray], *, dt_s: float,
+                title: str = "Fig 8: fused localization and tracking") -> Figure:
+    """Fig 8: the whole episode (true target path, the broadcast estimates, every AUV, the
+    obstacles) and, below, the estimate's error and the nearest AUV's distance over time."""
+    fig = Figure(figsize=(6.4, 8.6), dpi=100)
+    gs = fig.add_gridspec(2, 1, height_ratios=[3, 1.1])
+    ax = fig.add_subplot(gs[0])
+    draw_site(ax, scene, episode)
+    est = episode["estimate"]
+    ax.plot(est[:, 0], est[:, 1], ls="none", marker=".", ms=2, color="k", alpha=0.4,
+            label="estimates")  # fmt: skip
+    ax.legend(loc="upper right", fontsize=7)
+    ax.set_title(title, fontsize=10)
+    t = np.arange(len(est)) * dt_s
+    err = np.linalg.norm(est - episode["target"], axis=-1)
+    bx = fig.add_subplot(gs[1])
+    bx.plot(t, err, color="k", lw=1, label="|estimate - target| (m)")
+    bx.plot(t, episode["dist_target"].min(-1), color="tab:blue", lw=1,
+            label="nearest AUV to target (m)")  # fmt: skip
+    bx.axhline(scene["target_distance_m"], color="tab:red", ls=":", lw=0.8,
+               label="target distance")  # fmt: skip
+    bx.set_xlabel("time (s)")
+    bx.set_ylabel("m")
+    bx.grid(alpha=0.3)
+    bx.legend(fontsize=7, loc="upper right")
+    fig.tight_layout()
+    return fig
+
+
+def png_bytes(fig: Figure) -> bytes:
     buf = io.BytesIO()
     fig.savefig(buf, format="png")
     return buf.getvalue()
@@ -137,13 +166,13 @@ def render_episode(
     episode = episode_from_rollout(rollout, env_index)
     last = episode_figure(scene, episode)
     if png is not None:
-        atomic_write_bytes(png, _png_bytes(last))
+        atomic_write_bytes(png, png_bytes(last))
     if gif is not None:
         steps = list(range(0, len(episode["target"]), max(1, every)))
         if steps[-1] != len(episode["target"]) - 1:
             steps.append(len(episode["target"]) - 1)
         frames = [
-            Image.open(io.BytesIO(_png_bytes(episode_figure(scene, episode, t)))) for t in steps
+            Image.open(io.BytesIO(png_bytes(episode_figure(scene, episode, t)))) for t in steps
         ]
         buf = io.BytesIO()
         frames[0].save(buf, format="GIF", save_all=True, append_images=frames[1:],
