@@ -5,4 +5,5 @@ defaults:
   - suite: null
   - _self_
 checkpoint: null  # PATH of a checkpoint.pt (policy=checkpoint)
+checkpoints: null  # with suite=...: [PATH, PATH, ...], one per training seed (mean +- CI over seeds)
 policy: checkpoint  # checkpoint | heuristic | random

@@ -134,6 +134,16 @@ def test_suite_cli_checkpoint_and_errors(tmp_path, monkeypatch, capsys):
     assert flat["policy"] == "masac" and flat["table1/episodes"] == 2
     assert "| table1 | masac | 2 |" in (out / "suite.md").read_text()
     assert (out / "trajectory_layouts.png").is_file()
+    # one checkpoint per training seed: every seed's rows, then the mean +- CI over seeds
+    seeds = tmp_path / "seeds"
+    code, _, err = _run(monkeypatch, capsys, main, "suite=quick", f"checkpoints=[{ckpt},{ckpt}]",
+                        "suite.scenarios=[table1,random_starts]", f"hydra.run.dir={seeds}")
+    assert code == 0, err
+    rows = json.loads((seeds / "suite_rows.json").read_text())["rows"]
+    assert [r["policy"] for r in rows] == ["masac #0", "masac #1", "masac, 2 seeds"] * 2
+    for a, b, m in (rows[0:3], rows[3:6]):
+        assert m["track_ratio"] == pytest.approx(a["track_ratio"]) and m["track_ratio_ci95"] == 0
+        assert m["seeds"] == 2 and m["episodes"] == a["episodes"] + b["episodes"]
     cases = [
         (["suite=nope", "policy=heuristic"], "suite"),
         (["suite=quick", "policy=heuristic", "suite.scenarios=[table1,moon]"], "'moon'"),

@@ -16,7 +16,8 @@ Writes ``metrics.json`` (flat means over all episodes, see :mod:`uwmarl.rl.metri
 With ``suite=<name>`` (``conf/suite/``) it runs the suite's scenarios on the ``env`` base config
 (default ``env=paper``, Table I) instead, see :mod:`uwmarl.rl.suite`, and writes ``suite.md`` (the
 table), ``suite.json`` (flat, ``<scenario>/<metric>`` and ``<scenario>/<metric>_ci95``),
-``suite_rows.json`` and ``trajectory_<scenario>.png``.
+``suite_rows.json`` and ``trajectory_<scenario>.png``. ``checkpoints=[A,B,C]`` (one checkpoint per
+training seed) runs the suite for each and adds, per scenario, the mean and 95 % CI over seeds.
 """
 
 from __future__ import annotations
@@ -31,6 +32,7 @@ from uwmarl.rl.metrics import ci95, summarise
 from uwmarl.rl.suite import (
     REFERENCE_POLICIES,
     PolicyUnderTest,
+    across_seeds,
     checkpoint_policy_under_test,
     markdown_table,
     policy_env,
@@ -71,8 +73,24 @@ def suite_task(cfg: DictConfig, env_cfg) -> None:
     from uwmarl.envs.render import render_episode
 
     s = to_object(cfg.suite)
-    pol = policy_under_test(cfg, s.n_agents or env_cfg.n_agents)
     out = run_dir()
+    paths = list(cfg.get("checkpoints") or [])
+    if paths:  # several training seeds: every seed's rows and the mean +- CI over seeds
+        per_seed = []
+        for i, path in enumerate(paths):
+            pol = checkpoint_policy_under_test(path)
+            print(f"-- {path}")
+            rows, _, _ = run_suite(pol, env_cfg, s, log=print)
+            for r in rows:
+                r["policy"] = f"{pol.label} #{i}"
+            per_seed.append(rows)
+        mean = across_seeds(per_seed, f"{pol.label}, {len(paths)} seeds")
+        rows = [r for group in zip(*per_seed, mean) for r in group]
+        atomic_write_json(out / "suite_rows.json", {"checkpoints": paths, "rows": rows})
+        atomic_write_text(out / "suite.md", markdown_table(rows))
+        print(markdown_table(rows), end="")
+        return
+    pol = policy_under_test(cfg, s.n_agents or env_cfg.n_agents)
     rows, flat, rollouts = run_suite(pol, env_cfg, s, log=print)
     meta = {"suite": s.name, "policy": pol.label, "source": pol.source, "n_agents": pol.n_agents,
             "seed": s.seed}  # fmt: skip

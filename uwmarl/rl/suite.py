@@ -305,6 +305,26 @@ def run_suite(policy: PolicyUnderTest, base: EnvConfig, s: SuiteConfig, *, log=N
     return out_rows, flat, rollouts
 
 
+def across_seeds(per_seed: list[list[dict]], label: str) -> list[dict]:
+    """One row per scenario: the mean over seeds of each metric's per-seed mean, and
+    ``<metric>_ci95`` its 95 % CI half-width over seeds (Student t; 0 for one seed)."""
+    from uwmarl.rl.metrics import mean_ci
+
+    out = []
+    for rows in zip(*per_seed):
+        row = {"scenario": rows[0]["scenario"], "policy": label, "n_agents": rows[0]["n_agents"],
+               "episodes": sum(r["episodes"] for r in rows), "seeds": len(rows)}  # fmt: skip
+        for key, _, _ in TABLE:
+            vals = np.array([np.nan if r.get(key) is None else r[key] for r in rows], float)
+            if np.isnan(vals).all():
+                row[key] = row[f"{key}_ci95"] = None
+                continue
+            m, h = mean_ci(vals[~np.isnan(vals)])
+            row[key], row[f"{key}_ci95"] = float(m), float(h)
+        out.append(row)
+    return out
+
+
 def _cell(row: dict, key: str, fmt: str) -> str:
     m, h = row.get(key), row.get(f"{key}_ci95")
     if m is None:
