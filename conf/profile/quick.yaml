@@ -30,5 +30,6 @@ eval:
   episodes: 2
 pipeline:
   suite_episodes: 2
+  suite_horizon: 50
   localizer_epochs: 2
   localizer_n_train: 2000

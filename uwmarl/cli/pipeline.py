@@ -54,10 +54,12 @@ class PipelineConfig:
     """Env steps between localizer estimates (the estimate is held in between)."""
     suite_episodes: int | None = None
     """Episodes per suite scenario (``None``: ``suite.episodes``; ``profile=quick`` shrinks it)."""
+    suite_horizon: int | None = None
+    """Steps per suite episode (``None``: ``suite.horizon``; ``profile=quick`` shrinks it)."""
 
     RANGES: ClassVar[dict[str, str]] = {"localizer_epochs": "[1,)", "localizer_n_train": "[1,)",
                                         "refresh_every": "[1,)", "threads": "[1,)",
-                                        "suite_episodes": "[2,)"}  # fmt: skip
+                                        "suite_episodes": "[2,)", "suite_horizon": "[1,)"}  # fmt: skip
     threads: int = 1
     """torch threads for every stage."""
 
@@ -138,6 +140,8 @@ def task(cfg: DictConfig) -> None:
     suite = to_object(cfg.suite)
     if pipe.suite_episodes is not None:
         suite = dataclasses.replace(suite, episodes=pipe.suite_episodes)
+    if pipe.suite_horizon is not None:
+        suite = dataclasses.replace(suite, horizon=pipe.suite_horizon)
     torch.set_num_threads(pipe.threads)
     out = run_dir()
     check_sites(cfg)  # before any training
