@@ -57,11 +57,12 @@ class PipelineConfig:
     suite_horizon: int | None = None
     """Steps per suite episode (``None``: ``suite.horizon``; ``profile=quick`` shrinks it)."""
 
-    RANGES: ClassVar[dict[str, str]] = {"localizer_epochs": "[1,)", "localizer_n_train": "[1,)",
-                                        "refresh_every": "[1,)", "threads": "[1,)",
-                                        "suite_episodes": "[2,)", "suite_horizon": "[1,)"}  # fmt: skip
     threads: int = 1
     """torch threads for every stage."""
+
+    RANGES: ClassVar[dict[str, str]] = {
+        "localizer_epochs": "[1,)", "localizer_n_train": "[1,)", "refresh_every": "[1,)",
+        "threads": "[1,)", "suite_episodes": "[2,)", "suite_horizon": "[1,)"}  # fmt: skip
 
 
 register("pipeline", PipelineConfig)
