@@ -92,3 +92,14 @@ def test_figures_from_run_folders(checkpoint, tmp_path):
     assert out.stdout.strip().splitlines()[-1] == str(run)
     out = _run(["mode=figures", f"runs={tmp_path / 'nothing'}"], tmp_path, check=False)
     assert out.returncode == 2 and "runs folder not found" in out.stderr
+
+
+def test_eval_refuses_another_earth_model_unless_allowed(checkpoint, tmp_path):
+    """A localizer trained in 50 m of water is refused on 20 m data (naming the physics key),
+    and runs there with the explicit override."""
+    out = _run(["mode=eval", f"checkpoint={checkpoint}", "physics=shallow20m", *TINY], tmp_path,
+               check=False)
+    lines = out.stderr.strip().splitlines()
+    assert out.returncode == 2 and len(lines) == 1 and "physics.depth_m" in lines[0], out.stderr
+    _run(["mode=eval", f"checkpoint={checkpoint}", "physics=shallow20m",
+          "localizer.allow_physics_mismatch=true", *TINY], tmp_path)

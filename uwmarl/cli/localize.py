@@ -30,7 +30,7 @@ def _eval(loc, plan, seed: int) -> dict:
 
     return eval_run(plan, checkpoint=loc.checkpoint, name=loc.name,
                     eval_batch_size=loc.eval_batch_size, n_inversion=loc.n_inversion,
-                    n_crlb=loc.n_crlb)
+                    n_crlb=loc.n_crlb, allow_physics_mismatch=loc.allow_physics_mismatch)
 
 
 MODES = {"train": _train, "eval": _eval}

@@ -60,6 +60,9 @@ class LocalizerConfig:
     """``train``, ``eval`` (needs ``checkpoint``) or ``figures`` (needs ``runs``)."""
     checkpoint: str | None = None
     """Checkpoint file for ``mode=eval`` (a run's ``checkpoints/best.pt``)."""
+    allow_physics_mismatch: bool = False
+    """``mode=eval``: evaluate a checkpoint on data of another earth model (``physics.*``) instead
+    of refusing it (e.g. to measure how a localizer degrades off its training model)."""
     runs: str | None = None
     """``mode=figures``: a run folder or a multirun folder holding run folders."""
 

@@ -8,6 +8,7 @@ the flat metrics that the entry point writes to ``metrics.json``.
 
 from __future__ import annotations
 
+import json
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -207,7 +208,26 @@ def train_from_config(loc, plan: DataPlan, *, seed: int, out_dir: Path,
     )  # fmt: skip
 
 
-def load_checkpoint(path: str | None, plan: DataPlan, *, name: str | None) -> nn.Module:
+PHYSICS_KEYS = ("freq_hz", "depth_m", "conductivity_s_per_m", "source_depth_m", "moment_am",
+                "heading_rad")  # fmt: skip
+
+
+def check_physics(path, trained: dict, plan: DataPlan) -> None:
+    """ConfigError naming the first ``physics.*`` value in which the data differ from what the
+    checkpoint was trained on (a localizer is only valid for its own earth model)."""
+    now = plan.spec.cache_params("train", plan.n_train, plan.seed)
+    for key in PHYSICS_KEYS:
+        a, b = trained.get(key), now.get(key)
+        if a is None:
+            continue
+        if json.dumps(a) != json.dumps(b):
+            raise ConfigError(f"checkpoint {path} was trained with physics.{key}={a}, the data "
+                              f"config gives {b} (localizer.allow_physics_mismatch=true evaluates "
+                              "it anyway)")  # fmt: skip
+
+
+def load_checkpoint(path: str | None, plan: DataPlan, *, name: str | None,
+                    allow_physics_mismatch: bool = False) -> nn.Module:
     """Rebuild a trained model from ``path`` and check it fits ``plan``'s data.
 
     Raises ConfigError (naming the file) when it is missing or corrupt, was trained as another
@@ -225,6 +245,8 @@ def load_checkpoint(path: str | None, plan: DataPlan, *, name: str | None) -> nn
             f"checkpoint {path} expects inputs {tuple(ckpt['input_shape'])}, the data config "
             f"gives {plan.input_shape} (data.representation / n_lines / sensors_per_line)"
         )
+    if not allow_physics_mismatch:
+        check_physics(path, ckpt.get("spec", {}), plan)
     if ckpt["grid"] != plan.spec.grid().as_dict():
         raise ConfigError(
             f"checkpoint {path} was trained on label grid {ckpt['grid']}, the data config gives "
@@ -248,9 +270,11 @@ def eval_run(
     n_inversion: int,
     n_crlb: int,
     progress: bool = True,
+    allow_physics_mismatch: bool = False,
 ) -> dict[str, float]:
     """Evaluate a checkpoint on the test split that ``plan`` generates (any seed / noise)."""
-    model = load_checkpoint(checkpoint, plan, name=name)
+    model = load_checkpoint(checkpoint, plan, name=name,
+                            allow_physics_mismatch=allow_physics_mismatch)
     test = plan.split("test", progress=progress)
     out = {"localizer": model.checkpoint_name, "checkpoint": str(checkpoint)}
     out |= evaluate_model(model, plan, test, eval_batch_size=eval_batch_size,
