@@ -12,6 +12,7 @@ captures so far (B,). :class:`EpisodeStats` accumulates them per env and closes 
 * ``time_to_contact_s``: first step with an AUV within the target distance, times dt (episodes
   without contact are left out; ``contact_rate`` is their complement);
 * ``collisions``: contacts with an obstacle or a team-mate (hull radius) per episode;
+* ``exits``: terminations without a contact per episode (an AUV left the site);
 * ``connected``: fraction of steps with lambda_2 > 0 (eqs 11-13: the link graph is connected;
   0 for N = 1); ``lambda2``: its mean algebraic connectivity (eq 24's r_C);
 * ``captures``: target arrivals per episode; ``episode_steps``: mean length.
@@ -29,7 +30,7 @@ from scipy import stats
 from tensordict import TensorDictBase
 
 _SUMS = ("team", "within_any", "within_all", "dist", "connected", "lambda2", "collisions",
-         "steps")
+         "exits", "steps")
 
 
 class EpisodeStats:
@@ -63,6 +64,8 @@ class EpisodeStats:
             info.get("min_dist_teammate").reshape(self.b, self.n) <= 2 * self.radius
         )
         lam2 = nxt.get(("info", "lambda2")).reshape(self.b)
+        # a termination without a contact is an AUV leaving the site (env.terminate_on_exit)
+        exited = nxt.get("terminated").reshape(self.b) & ~collided.any(-1)
         caps = nxt.get(("info", "captures")).reshape(self.b).float()
         done = nxt.get("done").reshape(self.b)
         live = torch.ones(self.b, dtype=torch.bool) if alive is None else alive
@@ -77,6 +80,7 @@ class EpisodeStats:
         s["connected"] += (lam2 > 1e-6).float() * w
         s["lambda2"] += lam2 * w
         s["collisions"] += collided.any(-1).float() * w
+        s["exits"] += exited.float() * w
         s["steps"] += w
         s["captures"] = torch.where(live, caps, s["captures"])
         new_contact = live & within.any(-1) & (s["first_contact"] < 0)
@@ -102,6 +106,7 @@ class EpisodeStats:
                 "mean_distance_m": float(s["dist"][i]) / steps,
                 "time_to_contact_s": fc * self.dt if fc > 0 else math.nan,
                 "collisions": float(s["collisions"][i]),
+                "exits": float(s["exits"][i]),
                 "connected": float(s["connected"][i]) / steps,
                 "lambda2": float(s["lambda2"][i]) / steps,
                 "captures": float(s["captures"][i]),
