@@ -3,8 +3,9 @@
     uwmarl-train -m algorithm=masac,isac,sac,ppo seed=0,1,2
     uwmarl-train-figures runs=outputs/multirun/train/<time>
 
-Writes ``fig6_reward_curves.png``, ``fig7_last_epochs.png`` and ``summary.json`` (per algorithm:
-last-epoch ``eval/`` and ``train/`` means with 95 % CIs over seeds, Fig 7's statistics for the
+Writes ``fig6_reward_curves.png``, ``fig7_last_epochs.png``, ``eval_vs_wall_time.png`` (the
+in-training evaluation of every run against its training wall time) and ``summary.json`` (per
+algorithm: last-epoch ``eval/`` and ``train/`` means with 95 % CIs over seeds, Fig 7's statistics for the
 team and the per-AUV reward, and the epoch at which each seed first reaches 90 % of its final
 reward).
 """
@@ -18,6 +19,7 @@ from omegaconf import DictConfig
 from uwmarl.cli._hydra import cli, run_dir
 from uwmarl.rl.figures import (
     convergence_epochs,
+    eval_vs_wall_time,
     fig6,
     fig7,
     last_epochs,
@@ -39,6 +41,7 @@ def task(cfg: DictConfig) -> None:
     last = int(cfg.last_epochs)
     atomic_write_bytes(out / "fig6_reward_curves.png", png_bytes(fig6(runs)))
     atomic_write_bytes(out / "fig7_last_epochs.png", png_bytes(fig7(runs, last=last)))
+    atomic_write_bytes(out / "eval_vs_wall_time.png", png_bytes(eval_vs_wall_time(runs)))
     atomic_write_json(out / "summary.json", {
         "final": summary(runs),
         "last_epochs": last_epochs(runs, last=last),

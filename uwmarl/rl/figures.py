@@ -137,6 +137,30 @@ def summary(runs: dict) -> dict:
     return out
 
 
+def eval_vs_wall_time(runs: dict, keys=(("eval/track_ratio", "eval track ratio (any AUV)"),
+                                        ("eval/collisions", "eval contacts / episode"))) -> Figure:
+    """In-training evaluation of every seed against its training wall time (collection + updates,
+    minutes): where a budget would meet a floor."""
+    fig = Figure(figsize=(11, 4), dpi=110)
+    for i, (key, label) in enumerate(keys):
+        ax = fig.add_subplot(1, len(keys), i + 1)
+        for j, algo in enumerate(_ordered(runs)):
+            for k, h in enumerate(runs[algo]):
+                t = np.cumsum([r.get("time/collect_s", 0.0) + r.get("time/learn_s", 0.0)
+                               for r in h]) / 60.0  # fmt: skip
+                pts = [(tt, r[key]) for tt, r in zip(t, h) if key in r]
+                if pts:
+                    x, y = zip(*pts)
+                    ax.plot(x, y, marker="o", ms=3, color=f"C{j}",
+                            label=f"{algo} seed run {k}", alpha=0.8)  # fmt: skip
+        ax.set_xlabel("training wall time (min)")
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
 def png_bytes(fig: Figure) -> bytes:
     buf = io.BytesIO()
     fig.savefig(buf, format="png")
