@@ -5,9 +5,9 @@
 
 Writes ``fig6_reward_curves.png``, ``fig7_last_epochs.png``, ``eval_vs_wall_time.png`` (the
 in-training evaluation of every run against its training wall time) and ``summary.json`` (per
-algorithm: last-epoch ``eval/`` and ``train/`` means with 95 % CIs over seeds, Fig 7's statistics for the
-team and the per-AUV reward, and the epoch at which each seed first reaches 90 % of its final
-reward).
+algorithm: last-epoch ``eval/`` and ``train/`` means with 95 % CIs over seeds, Fig 7's
+statistics for the team and the per-AUV reward, and the epoch at which each seed first reaches
+90 % of its final reward).
 """
 
 from __future__ import annotations

@@ -151,7 +151,7 @@ def eval_vs_wall_time(runs: dict, keys=(("eval/track_ratio", "eval track ratio (
                 pts = [(tt, r[key]) for tt, r in zip(t, h) if key in r]
                 if pts:
                     x, y = zip(*pts)
-                    ax.plot(x, y, marker="o", ms=3, color=f"C{j}",
+                    ax.plot(x, y, marker="o", ms=3, color=f"C{(3 * j + k) % 10}",
                             label=f"{algo} seed run {k}", alpha=0.8)  # fmt: skip
         ax.set_xlabel("training wall time (min)")
         ax.set_ylabel(label)
