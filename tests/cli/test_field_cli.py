@@ -31,5 +31,5 @@ def test_field_command_writes_outputs(tmp_path):
 def test_field_command_bad_value_is_one_line(tmp_path):
     res = _run(tmp_path, "physics.freq_hz=-2")
     assert res.returncode == 2
-    want = "error: physics.freq_hz must be finite and > 0, got -2.0"
+    want = "error: physics.freq_hz=-2.0: must be > 0"
     assert res.stderr.strip().splitlines() == [want]
