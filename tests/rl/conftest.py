@@ -36,6 +36,20 @@ def train_kwargs(cfg, out_dir, **extra) -> dict:
     return kw
 
 
+def run_main(monkeypatch, capsys, main, *args: str) -> tuple[int, str, str]:
+    """Run a console-script ``main`` in-process with ``args``: (exit code, stdout, stderr)."""
+    import sys
+
+    monkeypatch.setattr(sys, "argv", ["prog", *args])
+    code = 0
+    try:
+        main()
+    except SystemExit as exc:
+        code = int(exc.code or 0)
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
 @pytest.fixture
 def quick_cfg():
     return quick

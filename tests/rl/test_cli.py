@@ -4,23 +4,13 @@ their one-line errors."""
 from __future__ import annotations
 
 import json
-import sys
 
 import pytest
 
-from tests.rl.conftest import quick, train_kwargs
+from tests.rl.conftest import quick, run_main, train_kwargs
 from uwmarl.rl.train import CHECKPOINT, train
 
-
-def _run(monkeypatch, capsys, main, *args: str) -> tuple[int, str, str]:
-    monkeypatch.setattr(sys, "argv", ["prog", *args])
-    code = 0
-    try:
-        main()
-    except SystemExit as exc:
-        code = int(exc.code or 0)
-    out = capsys.readouterr()
-    return code, out.out, out.err
+_run = run_main
 
 
 @pytest.fixture(scope="module")

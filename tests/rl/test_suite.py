@@ -4,12 +4,11 @@ by construction), the suite runs end to end and its bad input is a one-line erro
 from __future__ import annotations
 
 import json
-import sys
 
 import numpy as np
 import pytest
 
-from tests.rl.conftest import quick, train_kwargs
+from tests.rl.conftest import quick, run_main, train_kwargs
 from uwmarl.config import to_object
 from uwmarl.envs.config import EnvConfig
 from uwmarl.rl.config import SuiteConfig
@@ -110,15 +109,7 @@ def test_suite_runs_reference_policies_with_cis():
     assert set(rollouts) == set(s.scenarios)
 
 
-def _run(monkeypatch, capsys, main, *args):
-    monkeypatch.setattr(sys, "argv", ["prog", *args])
-    code = 0
-    try:
-        main()
-    except SystemExit as exc:
-        code = int(exc.code or 0)
-    out = capsys.readouterr()
-    return code, out.out, out.err
+_run = run_main
 
 
 def test_suite_cli_checkpoint_and_errors(tmp_path, monkeypatch, capsys):
