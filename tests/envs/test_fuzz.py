@@ -65,6 +65,28 @@ def test_fuzz_no_nonfinite_value_leaves_the_env(n):
     assert steps == 2560
 
 
+@pytest.mark.slow
+def test_fuzz_a_million_env_steps():
+    """10^6 env-steps (B = 1024, N = 1, 2, 4, 8) under the same abuse: still nothing non-finite."""
+    g = torch.Generator().manual_seed(99)
+    steps = 0
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for n in (1, 2, 4, 8):
+            cfg = EnvConfig(n_agents=n, nonfinite_action="zero", capture_reset=True,
+                            random_start=True, obs_near_m=4.0,
+                            auv=dataclasses.replace(EnvConfig().auv, force_noise_std=[1e3] * 3))
+            env = AUVTrackingEnv(cfg, num_envs=1024, seed=n)
+            td = env.reset()
+            for t in range(245):
+                td.set(("agents", "action"),
+                       _actions(["saturated", "huge", "inf", "nan"][t % 4], (1024, n, 2), g))
+                out, td = env.step_and_maybe_reset(td)
+                assert _all_finite(out.get("next")) and _all_finite(td), (n, t)
+                steps += 1024
+    assert steps >= 1_000_000
+
+
 def test_nonfinite_action_is_an_error_naming_agent_and_env():
     env = AUVTrackingEnv(EnvConfig(), num_envs=3)
     td = env.reset()

@@ -55,10 +55,10 @@ def test_estimator_maps_readings_to_positions(checkpoint):
     assert float(err.median()) < 12.5  # within about a cell (chance would be ~20 m)
 
 
-def _env_cfg(path, per_line=8):
+def _env_cfg(path, per_line=8, seabed=1.0):
     loc = EnvLocalizerConfig(
         physics=PhysicsConfig(freq_hz=5.0, depth_m=[0.0, 20.0],
-                              conductivity_s_per_m=[1e-8, 3.33, 1.0]),
+                              conductivity_s_per_m=[1e-8, 3.33, seabed]),
         n_lines=1, sensors_per_line=per_line, estimator="trained", checkpoint=path,
         refresh_every=1,
     )
@@ -78,6 +78,14 @@ def test_mismatched_sensor_layout_is_one_line(checkpoint):
     path, _ = checkpoint
     with pytest.raises(ConfigError, match="sensor layout") as exc:
         AUVTrackingEnv(_env_cfg(path, per_line=10), num_envs=1)
+    assert "\n" not in str(exc.value)
+
+
+def test_another_earth_model_is_one_line(checkpoint):
+    """A localizer trained on a 1 S/m seabed is refused by an env whose seabed is 0.1 S/m."""
+    path, _ = checkpoint
+    with pytest.raises(ConfigError, match=r"physics.conductivity_s_per_m") as exc:
+        AUVTrackingEnv(_env_cfg(path, seabed=0.1), num_envs=1)
     assert "\n" not in str(exc.value)
 
 

@@ -123,6 +123,10 @@ def test_bad_input_is_one_line_naming_the_key(tmp_path):
     with pytest.raises(ConfigError, match=r"trained with algorithm=masac, not sac"):
         train(**train_kwargs(quick("algorithm=sac"), tmp_path / "s",
                              resume=tmp_path / "m" / CHECKPOINT))  # fmt: skip
+    with pytest.raises(ConfigError, match=r"trained with env.obstacles_m giving 4, this run has 3"):
+        train(**train_kwargs(quick("train.epochs=2",
+                                   "env.obstacles_m=[[-20.0,10.0],[-10.0,-15.0],[0.0,10.0]]"),
+                             tmp_path / "o", resume=tmp_path / "m" / CHECKPOINT))  # fmt: skip
     with pytest.raises(ConfigError, match=r"does not match this run .*hidden"):
         train(**train_kwargs(quick("algorithm.hidden=32"), tmp_path / "h",
                              resume=tmp_path / "m" / CHECKPOINT))  # fmt: skip

@@ -256,7 +256,8 @@ class AUVTrackingEnv(EnvBase):
         if noise_fn is None:
             noise_fn = eq16_noise_fn(loc.noise_floor_v_per_m)
         if estimator is None:
-            ctx = EstimatorContext(field_fn, sensors, site, loc.grid_step_m, loc.checkpoint)
+            ctx = EstimatorContext(field_fn, sensors, site, loc.grid_step_m, loc.checkpoint,
+                                   physics=ph)
             estimator = ESTIMATORS[loc.estimator](ctx)
         self.sensors_xyz = sensors
         return LocalizerSource(

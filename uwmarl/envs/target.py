@@ -363,6 +363,8 @@ class EstimatorContext:
     """Grid spacing hint in m."""
     checkpoint: str | None
     """Path of a trained estimator, if any."""
+    physics: object | None = None
+    """The env's earth model (``PhysicsConfig``); a trained estimator checks it against its own."""
 
 
 def _trained(ctx: EstimatorContext) -> TargetEstimator:
@@ -373,7 +375,7 @@ def _trained(ctx: EstimatorContext) -> TargetEstimator:
         )
     from uwmarl.localization.estimator import TrainedLocalizer
 
-    return TrainedLocalizer(ctx.checkpoint, sensors_xyz=ctx.sensors_xyz)
+    return TrainedLocalizer(ctx.checkpoint, sensors_xyz=ctx.sensors_xyz, physics=ctx.physics)
 
 
 ESTIMATORS: dict[str, Callable[[EstimatorContext], TargetEstimator]] = {

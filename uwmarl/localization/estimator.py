@@ -9,6 +9,7 @@ network's input image would mean nothing (one-line ``ConfigError``).
 
 from __future__ import annotations
 
+import json
 from dataclasses import fields
 
 import torch
@@ -45,7 +46,7 @@ class TrainedLocalizer:
     """
 
     def __init__(self, path: str, *, sensors_xyz: torch.Tensor | None = None,
-                 estimate: str = "mean"):
+                 estimate: str = "mean", physics=None):
         if estimate not in ESTIMATES:
             raise ConfigError(f"localizer estimate must be one of {ESTIMATES}, got '{estimate}'")
         ckpt = load_artifact(path, CHECKPOINT_KIND)
@@ -62,6 +63,16 @@ class TrainedLocalizer:
                     f"{list(self.spec.site_m)}; the env's sensor layout differs "
                     "(env.source.localizer.n_lines / sensors_per_line / physics.depth_m)"
                 )
+        if physics is not None:  # the env's earth model must be the one it was trained on
+            spec = ckpt.get("spec", {})
+            for key in ("freq_hz", "depth_m", "conductivity_s_per_m", "source_depth_m",
+                        "moment_am", "heading_rad"):  # fmt: skip
+                mine, theirs = getattr(physics, key), spec.get(key)
+                if theirs is not None and json.dumps(list(mine) if isinstance(mine, (list, tuple))
+                                                     else float(mine)) != json.dumps(theirs):
+                    raise ConfigError(
+                        f"checkpoint {path} was trained with physics.{key}={theirs}; "
+                        f"env.source.localizer.physics.{key}={mine}")
         self.model = build_model(
             ckpt["model"], input_shape=tuple(ckpt["input_shape"]), n_classes=self.grid.n_classes,
             grid_shape=(self.grid.ny, self.grid.nx), **ckpt["kwargs"],

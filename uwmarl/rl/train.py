@@ -138,6 +138,13 @@ def train(
             diff = sorted(k for k in algo_dict if state["algorithm"].get(k) != algo_dict[k])
             raise ConfigError(f"checkpoint {resume} does not match this run "
                               f"(algorithm keys differ: {diff or ['n_agents']})")  # fmt: skip
+        for key, have in (("obstacles_m", len(env_cfg.obstacles_m)),
+                          ("obs_near_m", env_cfg.obs_near_m)):  # the observation layout
+            was = state["env"].get(key, 0.0 if key == "obs_near_m" else None)
+            was = len(was) if key == "obstacles_m" else was
+            if was != have:
+                raise ConfigError(f"checkpoint {resume} was trained with env.{key} giving "
+                                  f"{was}, this run has {have}")  # fmt: skip
         trained_mode, _ = trained_action_space(state)
         if trained_mode != env_cfg.action_mode:
             raise ConfigError(f"checkpoint {resume} was trained with env.action_mode="
