@@ -176,3 +176,21 @@ def test_sacloss_sees_matching_shapes():
     assert nxt["agents", "reward"].shape == nxt["agents", "done"].shape
     assert torch.equal(nxt["agents", "done"], nxt["done"].unsqueeze(-2).expand(4, 3, 2, 1))
     assert isinstance(td, TensorDict)
+
+
+def test_near_field_block_closed_form():
+    """Table I starts: AUV 0 at (-18, 20.5), AUV 1 at (-18, 17), target at (-14.5, 20.5), hull
+    radius 0.5 m, near field 4 m: target 1 - 3.5/4 (AUV 0) and 0 (AUV 1, 4.95 m); team-mate
+    gap 3.5 - 1 = 2.5 m -> 0.375 for both; obstacles all beyond 4 m of the hull -> 0."""
+    from uwmarl.envs import AUVTrackingEnv
+    from uwmarl.envs.config import EnvConfig
+
+    env = AUVTrackingEnv(EnvConfig(obs_near_m=4.0), num_envs=1)
+    obs = env.reset()["agents", "observation"][0]
+    near = obs[:, env.obs_layout["near"]]
+    assert env.obs_dim == 10 + 3 + 16 + 2 + 4 == obs.shape[-1]
+    want = torch.tensor([[0.125, 0.375, 0, 0, 0, 0], [0.0, 0.375, 0, 0, 0, 0]])
+    assert torch.allclose(near, want, atol=1e-6)
+    # the base layout is unchanged by the block
+    base = AUVTrackingEnv(EnvConfig(), num_envs=1).reset()["agents", "observation"][0]
+    assert torch.equal(obs[:, : base.shape[-1]], base)
