@@ -132,3 +132,28 @@ def test_localizer_source_with_the_physics_field():
     td = env.reset()
     err = td["info", "localization_error"]
     assert err.max().item() < 1.5  # 1 m grid, eta = 0.1
+
+
+def test_capture_hold_respawns_after_k_steps_in_range():
+    """capture_reset with capture_hold_steps=3: a static target 1.5 m from AUV 0 stays for two
+    steps in range and is respawned (elsewhere, >= respawn_min_dist_m away) on the third."""
+    from uwmarl.envs import AUVTrackingEnv
+    from uwmarl.envs.config import EnvConfig, TargetConfig
+
+    cfg = EnvConfig(capture_reset=True, capture_hold_steps=3, target_start_m=[-16.5, 20.5],
+                    target=TargetConfig(motion="static"))  # fmt: skip
+    env = AUVTrackingEnv(cfg, num_envs=1, seed=0)
+    td = env.reset()
+    start = td["info", "target_position"].clone()
+    for k in range(1, 4):
+        td.set(("agents", "action"), torch.zeros(1, 2, 2))
+        out = env.step(td)
+        pos = out["next", "info", "target_position"]
+        caps = int(out["next", "info", "captures"])
+        if k < 3:
+            assert torch.equal(pos, start) and caps == 0, k
+        else:
+            assert not torch.equal(pos, start) and caps == 1
+            d = (out["next", "agents", "info", "pose"][0, :, :2] - pos).norm(dim=-1)
+            assert float(d.min()) >= cfg.respawn_min_dist_m
+        td = out["next"]
