@@ -122,3 +122,21 @@ def test_nuisance_earth_models_are_used_and_validated(make_spec):
         tiny_spec(sampling="grid").validate()
     with pytest.raises(ConfigError, match="physics.source_depth_m"):
         tiny_spec(source_depth_m=60.0).validate()
+
+
+def test_cache_of_the_wrong_object_or_unwritable_dir(cache_dir, capsys, make_spec, tmp_path):
+    """A cache file that holds another object is reported and regenerated; a cache folder that
+    cannot be created is a one-line error naming data.cache_dir."""
+    from uwmarl.utils.io import atomic_torch_save
+
+    spec = make_spec()
+    a = load_split(spec, split="test", n=30, seed=0, cache_dir=cache_dir, progress=False)
+    (path,) = cache_dir.glob("*.pt")
+    atomic_torch_save([1, 2, 3], path)  # valid checksum, wrong content
+    b = load_split(spec, split="test", n=30, seed=0, cache_dir=cache_dir, progress=False)
+    assert "not a uwmarl file" in capsys.readouterr().err and _equal(a, b)
+    blocker = tmp_path / "file"
+    blocker.write_text("x")  # a file where the cache folder should be
+    with pytest.raises(ConfigError, match=r"data.cache_dir=.*cannot write") as exc:
+        load_split(spec, split="test", n=30, seed=0, cache_dir=blocker / "sub", progress=False)
+    assert "\n" not in str(exc.value)
