@@ -83,3 +83,25 @@ def test_env_collision_term_counts_team_mates_and_scale():
     # ceil(1.5 / 1.2) = 2 -> -1000; far from the target -> +1000; scaled by 1e-3
     assert out["agents", "reward"][0, :, 0].tolist() == pytest.approx([0.0, 0.0], abs=1e-6)
     assert not out["done"].any()
+
+
+def test_proximity_penalty_is_graded_and_off_beyond_the_margin():
+    gap = torch.tensor([-0.1, 0.0, 0.5, 1.0, 2.0, 5.0])
+    r = reward.proximity_penalty(gap, 2.0, scale=100.0)
+    assert torch.allclose(r, torch.tensor([-100.0, -100.0, -75.0, -50.0, 0.0, 0.0]))
+
+
+def test_mate_margin_changes_only_the_close_agents_reward():
+    from uwmarl.envs import AUVTrackingEnv
+    from uwmarl.envs.config import EnvConfig, RewardConfig
+
+    # Table I starts are 3.5 m apart (2.5 m hull gap): inside a 4 m margin, outside a 2 m one
+    rewards = []
+    for margin in (0.0, 2.0, 4.0):
+        env = AUVTrackingEnv(EnvConfig(reward=RewardConfig(mate_margin_m=margin)), num_envs=1)
+        td = env.reset().set(("agents", "action"), torch.zeros(1, 2, 2))
+        rewards.append(env.step(td)["next", "agents", "reward"][0, :, 0])
+    assert torch.equal(rewards[0], rewards[1])
+    gap = 3.5 - 1.0
+    want = rewards[0] - 500.0 * (1 - gap / 4.0)
+    assert torch.allclose(rewards[2], want, atol=0.5)  # the AUVs barely move in one step

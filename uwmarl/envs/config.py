@@ -118,6 +118,9 @@ class RewardConfig:
     times the distance gained over the distance covered in one step at full speed)."""
     max_ratio: float = 10.0
     """Cap on the ceil terms of eqs 21-22 (they blow up as l -> 0)."""
+    mate_margin_m: float = 0.0
+    """Beyond the paper (0 = off): add to r_A a graded team-mate penalty, ``-collision_scale``
+    at hull contact falling linearly to 0 at this hull-to-hull gap in m."""
     team: bool = False
     """If true every agent gets the team mean of the per-agent terms (plus the shared r_C)."""
     scale: float = 1.0

@@ -695,6 +695,9 @@ class AUVTrackingEnv(EnvBase):
             max_ratio=rc.max_ratio,
             variant=rc.variant,
         )
+        if rc.mate_margin_m > 0 and n > 1:
+            gap = geo["min_mate"] - 2 * a.radius_m
+            r_a = r_a + reward.proximity_penalty(gap, rc.mate_margin_m, scale=rc.collision_scale)
         r_t = reward.tracking_reward(
             d_tgt,
             cfg.target_distance_m,

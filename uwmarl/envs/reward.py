@@ -77,6 +77,13 @@ def exploration_reward(
     return scale * torch.sign(prev_dist_m - dist_m)
 
 
+def proximity_penalty(gap_m: Tensor, margin_m: float, *, scale: float) -> Tensor:
+    """A graded team-mate term (beyond the paper, off by default): ``-scale * clip(1 - gap /
+    margin, 0, 1)`` for the hull-to-hull gap to the nearest team-mate (m), so the penalty starts
+    ``margin_m`` before the safe distance of eq 21 and reaches ``-scale`` at contact."""
+    return -scale * (1.0 - gap_m / margin_m).clamp(0.0, 1.0)
+
+
 def total_reward(
     r_a: Tensor,
     r_t: Tensor,
