@@ -9,7 +9,6 @@ network's input image would mean nothing (one-line ``ConfigError``).
 
 from __future__ import annotations
 
-import json
 from dataclasses import fields
 
 import torch
@@ -18,7 +17,7 @@ from uwmarl.localization.dataset import DatasetSpec
 from uwmarl.localization.evaluate import position_estimates
 from uwmarl.localization.features import make_features
 from uwmarl.localization.models import build_model
-from uwmarl.localization.pipeline import CHECKPOINT_KIND
+from uwmarl.localization.pipeline import CHECKPOINT_KIND, PHYSICS_KEYS, physics_mismatch
 from uwmarl.utils.errors import ConfigError
 from uwmarl.utils.io import load_artifact
 
@@ -64,15 +63,13 @@ class TrainedLocalizer:
                     "(env.source.localizer.n_lines / sensors_per_line / physics.depth_m)"
                 )
         if physics is not None:  # the env's earth model must be the one it was trained on
-            spec = ckpt.get("spec", {})
-            for key in ("freq_hz", "depth_m", "conductivity_s_per_m", "source_depth_m",
-                        "moment_am", "heading_rad"):  # fmt: skip
-                mine, theirs = getattr(physics, key), spec.get(key)
-                if theirs is not None and json.dumps(list(mine) if isinstance(mine, (list, tuple))
-                                                     else float(mine)) != json.dumps(theirs):
-                    raise ConfigError(
-                        f"checkpoint {path} was trained with physics.{key}={theirs}; "
-                        f"env.source.localizer.physics.{key}={mine}")
+            given = {k: (list(v) if isinstance(v, (list, tuple)) else float(v))
+                     for k in PHYSICS_KEYS if (v := getattr(physics, k, None)) is not None}
+            bad = physics_mismatch(ckpt.get("spec", {}), given)
+            if bad is not None:
+                key, theirs, mine = bad
+                raise ConfigError(f"checkpoint {path} was trained with physics.{key}={theirs}; "
+                                  f"env.source.localizer.physics.{key}={mine}")  # fmt: skip
         self.model = build_model(
             ckpt["model"], input_shape=tuple(ckpt["input_shape"]), n_classes=self.grid.n_classes,
             grid_shape=(self.grid.ny, self.grid.nx), **ckpt["kwargs"],

@@ -212,18 +212,25 @@ PHYSICS_KEYS = ("freq_hz", "depth_m", "conductivity_s_per_m", "source_depth_m", 
                 "heading_rad")  # fmt: skip
 
 
+def physics_mismatch(trained: dict, physics: dict) -> tuple[str, object, object] | None:
+    """The first ``physics.*`` key whose value differs between a checkpoint's recorded spec and
+    ``physics`` (a mapping with the same keys), as (key, trained, given); ``None`` if all match."""
+    for key in PHYSICS_KEYS:
+        a, b = trained.get(key), physics.get(key)
+        if a is not None and json.dumps(a) != json.dumps(b):
+            return key, a, b
+    return None
+
+
 def check_physics(path, trained: dict, plan: DataPlan) -> None:
     """ConfigError naming the first ``physics.*`` value in which the data differ from what the
     checkpoint was trained on (a localizer is only valid for its own earth model)."""
-    now = plan.spec.cache_params("train", plan.n_train, plan.seed)
-    for key in PHYSICS_KEYS:
-        a, b = trained.get(key), now.get(key)
-        if a is None:
-            continue
-        if json.dumps(a) != json.dumps(b):
-            raise ConfigError(f"checkpoint {path} was trained with physics.{key}={a}, the data "
-                              f"config gives {b} (localizer.allow_physics_mismatch=true evaluates "
-                              "it anyway)")  # fmt: skip
+    bad = physics_mismatch(trained, plan.spec.cache_params("train", plan.n_train, plan.seed))
+    if bad is not None:
+        key, a, b = bad
+        raise ConfigError(f"checkpoint {path} was trained with physics.{key}={a}, the data "
+                          f"config gives {b} (localizer.allow_physics_mismatch=true evaluates "
+                          "it anyway)")  # fmt: skip
 
 
 def load_checkpoint(path: str | None, plan: DataPlan, *, name: str | None,
