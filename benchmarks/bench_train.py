@@ -31,9 +31,9 @@ def main() -> None:
     from torchrl.collectors import Collector
 
     from uwmarl.envs import AUVTrackingEnv, EnvConfig
+    from uwmarl.rl.checkpoint import spec_sizes
     from uwmarl.rl.config import AlgorithmConfig
     from uwmarl.rl.registry import build_learner
-    from uwmarl.rl.train import spec_sizes
 
     params = AlgorithmConfig()  # the schema defaults are conf/algorithm/masac.yaml's values
     if args.updates_per_frame is not None:

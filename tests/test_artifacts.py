@@ -43,7 +43,7 @@ def test_unknown_version_is_refused(tmp_path):
 
 
 def test_command_loaders_name_the_kind(files):
-    from uwmarl.rl.train import load_checkpoint
+    from uwmarl.rl.checkpoint import load_checkpoint
 
     with pytest.raises(ConfigError, match="is a localizer checkpoint .*expected a training"):
         load_checkpoint(files["uwmarl.localizer-checkpoint"])

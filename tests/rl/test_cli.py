@@ -8,7 +8,8 @@ import json
 import pytest
 
 from tests.rl.conftest import quick, run_main, train_kwargs
-from uwmarl.rl.train import CHECKPOINT, train
+from uwmarl.rl.checkpoint import CHECKPOINT
+from uwmarl.rl.train import train
 
 _run = run_main
 
@@ -85,15 +86,15 @@ def test_residual_checkpoint_evaluates_in_its_own_action_space(tmp_path):
     """A policy trained with ``env.action_mode=residual`` outputs corrections: evaluation rebuilds
     the env in that mode from the checkpoint, whatever ``env.action_mode`` the caller passes, and
     the reference policies always act directly."""
-    from uwmarl.cli.eval import checkpoint_policy
     from uwmarl.config import to_object
     from uwmarl.rl.evaluate import eval_env_config
+    from uwmarl.rl.suite import checkpoint_policy_under_test, policy_env
 
     cfg = quick("train.epochs=1", "env.action_mode=residual", "env.residual_scale=0.25")
     train(**train_kwargs(cfg, tmp_path))
     direct = to_object(quick().env)
     assert direct.action_mode == "direct"
-    env, _, _ = checkpoint_policy(tmp_path / CHECKPOINT, direct, num_envs=2)
+    env = policy_env(checkpoint_policy_under_test(tmp_path / CHECKPOINT), direct, num_envs=2)
     assert env.config.action_mode == "residual" and env.config.residual_scale == 0.25
     ref = eval_env_config(to_object(cfg.env), n_agents=2)
     assert ref.action_mode == "direct"

@@ -7,11 +7,11 @@ import pytest
 import torch
 
 from uwmarl.envs import AUVTrackingEnv, EnvConfig
+from uwmarl.keys import OBS, TERMINATED
+from uwmarl.rl.checkpoint import spec_sizes
 from uwmarl.rl.config import AlgorithmConfig
-from uwmarl.rl.masac import STORED_KEYS, prepare_batch
-from uwmarl.rl.nets import OBS, TERMINATED
+from uwmarl.rl.learner import STORED_KEYS, prepare_batch
 from uwmarl.rl.registry import build_learner
-from uwmarl.rl.train import spec_sizes
 
 SAC_FAMILY = [("masac", 2), ("isac", 2), ("sac", 1)]
 

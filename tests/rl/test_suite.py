@@ -11,6 +11,7 @@ import pytest
 from tests.rl.conftest import quick, run_main, train_kwargs
 from uwmarl.config import to_object
 from uwmarl.envs.config import EnvConfig
+from uwmarl.rl.checkpoint import CHECKPOINT
 from uwmarl.rl.config import SuiteConfig
 from uwmarl.rl.suite import (
     SCENARIOS,
@@ -20,7 +21,7 @@ from uwmarl.rl.suite import (
     run_suite,
     scenario_seed,
 )
-from uwmarl.rl.train import CHECKPOINT, epoch_seed, train
+from uwmarl.rl.train import epoch_seed, train
 
 
 def _training():

@@ -9,9 +9,10 @@ import pytest
 import torch
 
 from tests.rl.conftest import quick, train_kwargs
-from uwmarl.rl.registry import ALGORITHMS, TrainingDiverged, algorithm_spec, resolve_n_agents
-from uwmarl.rl.train import CHECKPOINT, load_checkpoint, train
-from uwmarl.utils import ConfigError, load_verified
+from uwmarl.rl.checkpoint import CHECKPOINT, load_checkpoint
+from uwmarl.rl.registry import ALGORITHMS, algorithm_spec, resolve_n_agents
+from uwmarl.rl.train import train
+from uwmarl.utils import ConfigError, TrainingDiverged, load_verified
 
 algorithm_spec("masac")  # fills the registry
 NAMES = sorted(ALGORITHMS)
@@ -89,10 +90,10 @@ def test_identical_runs_give_identical_checkpoint_bytes(tmp_path):
 
 
 def test_non_finite_loss_stops_and_keeps_last_good_checkpoint(tmp_path, monkeypatch):
-    from uwmarl.rl import masac
+    from uwmarl.rl import learner
 
     cfg = quick("train.epochs=3", "train.eval_every=0")
-    real = masac.OffPolicyLearner.losses
+    real = learner.OffPolicyLearner.losses
 
     def poisoned(self, batch):
         out = real(self, batch)
@@ -100,7 +101,7 @@ def test_non_finite_loss_stops_and_keeps_last_good_checkpoint(tmp_path, monkeypa
             out["loss_qvalue"] = out["loss_qvalue"] * float("nan")
         return out
 
-    monkeypatch.setattr(masac.OffPolicyLearner, "losses", poisoned)
+    monkeypatch.setattr(learner.OffPolicyLearner, "losses", poisoned)
     with pytest.raises(TrainingDiverged) as err:
         train(**train_kwargs(cfg, tmp_path))
     msg = str(err.value)
@@ -148,3 +149,16 @@ def test_heuristic_warmup_runs_and_is_off_policy_only(tmp_path):
     assert state["learner"]["counters"]["frames"] == 200
     with pytest.raises(ConfigError, match=r"train.warmup_policy=heuristic needs an off-policy"):
         train(**train_kwargs(quick("algorithm=ppo", "train.warmup_policy=heuristic"), tmp_path))
+
+
+def test_registry_is_complete_on_import():
+    """Importing the registry alone (a fresh interpreter, nothing primed) gives every algorithm
+    that conf/algorithm/ offers."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    code = "from uwmarl.rl.registry import ALGORITHMS; print(' '.join(sorted(ALGORITHMS)))"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    conf = Path(__file__).resolve().parents[2] / "conf" / "algorithm"
+    assert out.stdout.split() == sorted(p.stem for p in conf.glob("*.yaml"))

@@ -43,14 +43,6 @@ from uwmarl.utils import ConfigError
 from uwmarl.utils.io import atomic_write_json, atomic_write_text
 
 
-def checkpoint_policy(path, env_cfg, num_envs: int):
-    """(env, deterministic actor, algorithm name) for a training checkpoint on ``env_cfg``, with
-    the checkpoint's AUV count and action space (ConfigError if its obstacle count differs)."""
-    pol = checkpoint_policy_under_test(path)
-    env = policy_env(pol, env_cfg, num_envs)
-    return env, pol.make(env), pol.label
-
-
 def policy_under_test(cfg: DictConfig, n_agents: int) -> PolicyUnderTest:
     """The ``policy`` / ``checkpoint`` keys as a policy to evaluate."""
     name = str(cfg.policy)

@@ -15,8 +15,8 @@ from tensordict import TensorDictBase
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
 from uwmarl.envs import AUVTrackingEnv, HeuristicTracker
+from uwmarl.keys import ACTION
 from uwmarl.rl.metrics import EpisodeStats, summarise
-from uwmarl.rl.nets import ACTION
 
 
 def eval_env_config(env_cfg, *, n_agents: int, action_mode: str = "direct",
@@ -55,9 +55,17 @@ class NoisyPolicy:
         return td
 
 
+#: reference policies by name: ``(env, seed) -> policy``
 REFERENCE_POLICIES = {
     "heuristic": lambda env, seed: HeuristicTracker(env),
     "random": lambda env, seed: RandomPolicy(env.n_agents, seed=seed),
+}
+
+#: warm-up behaviours of an off-policy learner by ``train.warmup_policy``:
+#: ``(env, noise_std) -> policy``, or ``None`` for the learner's uniform random actions
+WARMUP = {
+    "random": None,
+    "heuristic": lambda env, std: NoisyPolicy(HeuristicTracker(env), std),
 }
 
 

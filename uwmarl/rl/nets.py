@@ -1,14 +1,8 @@
 """Network builders shared by every algorithm: actors, Q-critics and state-value critics.
 
 All networks are :class:`torchrl.modules.MultiAgentMLP` over the agent dimension, so one code path
-serves N = 1 (SAC, PPO) and N > 1 (MASAC, ISAC); widths come from the env's specs. Keys::
-
-    ("agents", "observation")        (..., N, D_obs)   input of actors and critics
-    ("agents", "loc"), ("agents", "scale")  (..., N, 2)  TanhNormal parameters
-    ("agents", "action")             (..., N, 2)       in the action box [-1, 1]
-    ("agents", "action_log_prob")    (..., N)          log pi_i(a_i | o_i)
-    ("agents", "state_action_value") (..., N, 1)       Q_i
-    ("agents", "state_value")        (..., N, 1)       V_i (PPO)
+serves N = 1 (SAC, PPO) and N > 1 (MASAC, ISAC); widths come from the env's specs;
+the TensorDict keys are :mod:`uwmarl.keys`.
 """
 
 from __future__ import annotations
@@ -18,14 +12,7 @@ from tensordict.nn import NormalParamExtractor, TensorDictModule
 from torch import nn
 from torchrl.modules import MultiAgentMLP, ProbabilisticActor, TanhNormal, ValueOperator
 
-OBS = ("agents", "observation")
-ACTION = ("agents", "action")
-LOG_PROB = ("agents", "action_log_prob")
-Q_VALUE = ("agents", "state_action_value")
-V_VALUE = ("agents", "state_value")
-REWARD = ("agents", "reward")
-DONE = ("agents", "done")
-TERMINATED = ("agents", "terminated")
+from uwmarl.keys import ACTION, LOC, LOG_PROB, OBS, Q_VALUE, SCALE, V_VALUE
 
 
 def make_actor(
@@ -56,7 +43,7 @@ def make_actor(
         ),
         NormalParamExtractor(),  # (..., 2A) -> loc (..., A), positive scale (..., A)
     )
-    params = [("agents", "loc"), ("agents", "scale")]
+    params = [LOC, SCALE]
     module = TensorDictModule(body, in_keys=[OBS], out_keys=params)
     return ProbabilisticActor(
         module,

@@ -1,8 +1,10 @@
 """The algorithm registry: name -> how to build its learner from an ``AlgorithmConfig``.
 
-``conf/algorithm/<name>.yaml`` <-> ``uwmarl/rl/<name>.py`` <-> registry key ``<name>``. Each
-module registers itself with :func:`register_algorithm`; :func:`build_learner` is the single place
-where a config becomes a learner (plain keyword arguments from there on).
+``conf/algorithm/<name>.yaml`` <-> registry key ``<name>`` <-> a ``register_algorithm("<name>")``
+in :mod:`uwmarl.rl.algorithms`. The algorithm modules import this one (never the reverse), and
+``uwmarl.rl`` imports :mod:`uwmarl.rl.algorithms`, so the registry is complete on import;
+:func:`build_learner` is the single place where a config becomes a learner (plain keyword
+arguments from there on).
 """
 
 from __future__ import annotations
@@ -13,38 +15,32 @@ from dataclasses import dataclass
 from uwmarl.utils import ConfigError
 
 
-class TrainingDiverged(ValueError):
-    """A loss became non-finite; the message is one line and names the loss and the checkpoint."""
-
-
 @dataclass(frozen=True)
 class AlgorithmSpec:
     """``factory(params, obs_dim=, action_spec=, n_agents=)`` builds the learner."""
 
     factory: Callable
     single_agent: bool
+    off_policy: bool
     doc: str
 
 
 ALGORITHMS: dict[str, AlgorithmSpec] = {}
 
 
-def register_algorithm(name: str, *, single_agent: bool = False, doc: str = ""):
-    """Decorator: register ``factory`` under ``name``."""
+def register_algorithm(name: str, *, single_agent: bool = False, off_policy: bool = True,
+                       doc: str = ""):
+    """Decorator: register ``factory`` under ``name`` (``off_policy``: a replay-buffer learner
+    with a warm-up phase, see :data:`uwmarl.rl.evaluate.WARMUP`)."""
 
     def deco(factory: Callable) -> Callable:
-        ALGORITHMS[name] = AlgorithmSpec(factory, single_agent, doc)
+        ALGORITHMS[name] = AlgorithmSpec(factory, single_agent, off_policy, doc)
         return factory
 
     return deco
 
 
-def _load_all() -> None:
-    from uwmarl.rl import isac, masac, ppo, sac  # noqa: F401 - modules register on import
-
-
 def algorithm_spec(name: str) -> AlgorithmSpec:
-    _load_all()
     if name not in ALGORITHMS:
         raise ConfigError(
             f"algorithm.name={name!r} is not registered; choose one of {sorted(ALGORITHMS)}"

@@ -37,13 +37,13 @@ import numpy as np
 import torch
 from scipy.optimize import linear_sum_assignment
 
-from uwmarl.envs import AUVTrackingEnv, HeuristicTracker
+from uwmarl.envs import AUVTrackingEnv
 from uwmarl.envs.config import EnvConfig
+from uwmarl.rl.checkpoint import load_checkpoint, spec_sizes, trained_action_space
 from uwmarl.rl.config import SuiteConfig
-from uwmarl.rl.evaluate import RandomPolicy, episode_rows, eval_env_config
+from uwmarl.rl.evaluate import REFERENCE_POLICIES, episode_rows, eval_env_config
 from uwmarl.rl.metrics import ci95, summarise
 from uwmarl.rl.registry import build_learner
-from uwmarl.rl.train import load_checkpoint, spec_sizes, trained_action_space
 from uwmarl.utils import ConfigError
 
 SUITE_TAG = 0x5017E  # separates suite seed streams from training's (rl.train.epoch_seed)
@@ -222,12 +222,6 @@ def checkpoint_policy_under_test(path) -> PolicyUnderTest:
 
     return PolicyUnderTest(algo.name, n, make, mode, scale, n_obstacles=k, source=str(path),
                            obs_near_m=float(trained.get("obs_near_m", 0.0)))
-
-
-REFERENCE_POLICIES: dict[str, Callable[[AUVTrackingEnv, int], Callable]] = {
-    "heuristic": lambda env, seed: HeuristicTracker(env),
-    "random": lambda env, seed: RandomPolicy(env.n_agents, seed=seed),
-}
 
 
 def reference_policy_under_test(name: str, n_agents: int) -> PolicyUnderTest:

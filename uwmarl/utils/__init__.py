@@ -1,6 +1,6 @@
 """Small shared helpers: atomic, verified file I/O and user-facing errors."""
 
-from uwmarl.utils.errors import ConfigError
+from uwmarl.utils.errors import ConfigError, TrainingDiverged
 from uwmarl.utils.io import (
     atomic_torch_save,
     atomic_write_bytes,
@@ -11,6 +11,7 @@ from uwmarl.utils.io import (
 
 __all__ = [
     "ConfigError",
+    "TrainingDiverged",
     "atomic_torch_save",
     "atomic_write_bytes",
     "atomic_write_json",

@@ -1,23 +1,18 @@
-"""MASAC (Sec IV-B, eqs 36-42): decentralised actors, centralised twin soft Q-critics per AUV.
+"""The SAC-family learner shared by ``masac``, ``isac`` and ``sac`` (and PPO's batch helpers).
 
-The learner is TorchRL's stock :class:`~torchrl.objectives.SACLoss` (SAC v2, no V network) with its
-keys pointed at the per-agent ``("agents", ...)`` entries, so every quantity carries the agent
-dimension N:
+:class:`OffPolicyLearner` is TorchRL's stock :class:`~torchrl.objectives.SACLoss` (SAC v2, no V
+network) with its keys pointed at the per-agent ``("agents", ...)`` entries, so every quantity
+carries the agent dimension N (the MASAC equations are in :mod:`uwmarl.rl.algorithms.masac`):
+actors from :func:`uwmarl.rl.nets.make_actor`, twin Q-critics (centralised or not) with
+soft-updated targets, fixed or tuned alpha, Adam per parameter group, one backward of the summed
+losses per update, and a uniform replay buffer. The algorithms differ only in the critic's inputs
+and the agent count. Fields of ``AlgorithmConfig`` it reads: hidden, depth, lr, gamma, tau, alpha,
+alpha_auto, target_entropy, buffer_size, batch_size, updates_per_frame, warmup_frames, grad_clip,
+reward_scale, loss_function, team_critic, share_actor_params.
 
-* actors pi_i(a_i | o_i): :func:`uwmarl.rl.nets.make_actor` (eq 37);
-* twin critics Q_{1i}, Q_{2i}(x, a_1..a_N), x = (o_1..o_N), with soft-updated targets
-  (eqs 38-41: y_i = r_i + gamma (1 - d) [min_j Q^-_{ji}(x', a') - alpha log pi_i(a'_i | o'_i)]);
-* actor loss E[alpha log pi_i(a_i | o_i) - min_j Q_{ji}(x, a_1..a_N)] (eq 42), where the other
-  agents' actions are the current policies' samples (SACLoss samples all agents jointly). The
-  loss is averaged over agents, so with centralised critics actor i also follows its team-mates'
-  critics through a_i (a cooperative coupling; MADDPG would use Q_i alone with buffer actions);
-* alpha fixed at Table I's 0.2, or tuned (``alpha_auto``) to a per-AUV target entropy.
-
-:class:`OffPolicyLearner` is shared by ``masac``, ``isac`` (decentralised critics) and ``sac``
-(N = 1): they differ only in the critic's inputs and the agent count. Fields of
-``AlgorithmConfig`` it reads: hidden, depth, lr, gamma, tau, alpha, alpha_auto, target_entropy,
-buffer_size, batch_size, updates_per_frame, warmup_frames, grad_clip, reward_scale,
-loss_function, centralised_critic, team_critic, share_actor_params.
+Every learner offers the same surface to the training loop: ``behaviour(td)`` (collector policy),
+``actor`` (the policy module), ``observe(batch) -> logs``, ``frames``, ``updates``,
+``state_dict()`` / ``load_state_dict()``.
 """
 
 from __future__ import annotations
@@ -27,9 +22,9 @@ from tensordict import TensorDictBase
 from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
 from torchrl.objectives import SACLoss, SoftUpdate, ValueEstimators
 
-from uwmarl.rl.nets import ACTION, DONE, OBS, Q_VALUE, REWARD, TERMINATED, make_actor, make_qvalue
-from uwmarl.rl.registry import TrainingDiverged, register_algorithm
-from uwmarl.utils import ConfigError
+from uwmarl.keys import ACTION, DONE, OBS, Q_VALUE, REWARD, TERMINATED
+from uwmarl.rl.nets import make_actor, make_qvalue
+from uwmarl.utils import ConfigError, TrainingDiverged
 
 #: what the replay buffer keeps of each transition (the rest of the env's output is diagnostics)
 STORED_KEYS = (OBS, ACTION, ("next", *OBS), ("next", *REWARD), ("next", *DONE),
@@ -275,9 +270,3 @@ def off_policy_kwargs(params) -> dict:
         "reward_scale": params.reward_scale,
         "loss_function": params.loss_function,
     }
-
-
-@register_algorithm("masac", doc="decentralised actors, centralised twin critics (eqs 36-42)")
-def build_masac(params, *, obs_dim: int, action_spec, n_agents: int) -> OffPolicyLearner:
-    return OffPolicyLearner(obs_dim=obs_dim, action_spec=action_spec, n_agents=n_agents,
-                            centralised=params.centralised_critic, **off_policy_kwargs(params))

@@ -15,17 +15,9 @@ import torch
 from tensordict import TensorDictBase
 from torchrl.objectives import ClipPPOLoss, ValueEstimators
 
-from uwmarl.rl.masac import check_finite, prepare_batch
-from uwmarl.rl.nets import (
-    ACTION,
-    DONE,
-    LOG_PROB,
-    REWARD,
-    TERMINATED,
-    V_VALUE,
-    make_actor,
-    make_value,
-)
+from uwmarl.keys import ACTION, DONE, LOG_PROB, REWARD, TERMINATED, V_VALUE
+from uwmarl.rl.learner import check_finite, prepare_batch
+from uwmarl.rl.nets import make_actor, make_value
 from uwmarl.rl.registry import register_algorithm
 from uwmarl.utils import ConfigError
 
@@ -128,7 +120,7 @@ class PPOLearner:
         self.updates = state["counters"]["updates"]
 
 
-@register_algorithm("ppo", single_agent=True, doc="clipped PPO with GAE, one AUV")
+@register_algorithm("ppo", single_agent=True, off_policy=False, doc="clipped PPO with GAE, one AUV")
 def build_ppo(params, *, obs_dim: int, action_spec, n_agents: int) -> PPOLearner:
     return PPOLearner(
         obs_dim=obs_dim, action_spec=action_spec, n_agents=n_agents,

@@ -1,0 +1,81 @@
+"""Training checkpoints: what ``checkpoint.pt`` holds, the one writer and the one reader.
+
+A checkpoint (kind ``uwmarl.training-checkpoint``, :mod:`uwmarl.utils.io`) holds the algorithm and
+env configs as dicts, the epoch count, the learner's state (networks, targets, alpha, optimisers,
+filled replay rows, counters), the torch RNG state and the history rows: everything an exact
+resume needs. Evaluation reads the env config from it to rebuild the env the policy was trained in.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import torch
+
+from uwmarl.utils import ConfigError
+from uwmarl.utils.io import load_artifact, stamp
+
+CHECKPOINT = "checkpoint.pt"
+KIND = "uwmarl.training-checkpoint"
+
+
+def spec_sizes(env) -> tuple[int, object]:
+    """(D_obs, unbatched ``("agents", "action")`` spec) of an env: what sizes the networks."""
+    obs_dim = env.full_observation_spec_unbatched["agents", "observation"].shape[-1]
+    return obs_dim, env.full_action_spec_unbatched["agents", "action"]
+
+
+def checkpoint_state(learner, *, algorithm: dict, env: dict, epoch: int, history: list) -> dict:
+    """The checkpoint of a run after ``epoch`` epochs (to be written atomically)."""
+    return stamp({
+        "algorithm": algorithm,
+        "env": env,
+        "epoch": epoch,
+        "learner": learner.state_dict(),
+        "rng": {"torch": torch.get_rng_state()},
+        "history": history,
+    }, KIND)  # fmt: skip
+
+
+def load_checkpoint(path: str | Path, *, algorithm: str | None = None) -> dict:
+    """A verified checkpoint; ConfigError (naming the file) if missing, corrupt or of another
+    algorithm than ``algorithm``."""
+    state = load_artifact(path, KIND)
+    if algorithm is not None and state["algorithm"]["name"] != algorithm:
+        raise ConfigError(
+            f"checkpoint {path} was trained with algorithm={state['algorithm']['name']}, "
+            f"not {algorithm}"
+        )
+    return state
+
+
+def trained_action_space(state: dict) -> tuple[str, float | None]:
+    """A checkpoint's ``(env.action_mode, env.residual_scale)``; checkpoints written before the
+    residual mode existed acted directly."""
+    env = state["env"]
+    return env.get("action_mode", "direct"), env.get("residual_scale")
+
+
+def check_resumable(state: dict, path, *, algo_dict: dict, env_cfg, n_agents: int,
+                    epochs: int) -> None:
+    """ConfigError naming the differing setting unless ``state`` (read from ``path``) continues
+    this run: same algorithm config and AUV count, same observation layout (obstacle count,
+    near-field block), same action mode, and fewer epochs than ``epochs``."""
+    if state["env"]["n_agents"] != n_agents or state["algorithm"] != algo_dict:
+        diff = sorted(k for k in algo_dict if state["algorithm"].get(k) != algo_dict[k])
+        raise ConfigError(f"checkpoint {path} does not match this run "
+                          f"(algorithm keys differ: {diff or ['n_agents']})")  # fmt: skip
+    for key, have in (("obstacles_m", len(env_cfg.obstacles_m)),
+                      ("obs_near_m", env_cfg.obs_near_m)):  # the observation layout
+        was = state["env"].get(key, 0.0 if key == "obs_near_m" else None)
+        was = len(was) if key == "obstacles_m" else was
+        if was != have:
+            raise ConfigError(f"checkpoint {path} was trained with env.{key} giving "
+                              f"{was}, this run has {have}")  # fmt: skip
+    trained_mode, _ = trained_action_space(state)
+    if trained_mode != env_cfg.action_mode:
+        raise ConfigError(f"checkpoint {path} was trained with env.action_mode="
+                          f"{trained_mode}, this run has {env_cfg.action_mode}")  # fmt: skip
+    if state["epoch"] >= epochs:
+        raise ConfigError(f"checkpoint {path} already holds {state['epoch']} epochs "
+                          f"(train.epochs={epochs}); raise train.epochs")  # fmt: skip
