@@ -29,9 +29,9 @@ from hydra import compose, initialize_config_dir
 from uwmarl.cli._hydra import CONF_DIR
 from uwmarl.config import register_all, to_object
 from uwmarl.localization.evaluate import latency
+from uwmarl.localization.experiment import DataPlan, nominal_table
 from uwmarl.localization.inversion import invert, weights
 from uwmarl.localization.models import MODELS, build_model, model_kwargs
-from uwmarl.localization.pipeline import DataPlan, nominal_table
 from uwmarl.physics import data_vector
 
 

@@ -47,7 +47,7 @@ def test_command_loaders_name_the_kind(files):
 
     with pytest.raises(ConfigError, match="is a localizer checkpoint .*expected a training"):
         load_checkpoint(files["uwmarl.localizer-checkpoint"])
-    from uwmarl.localization.estimator import TrainedLocalizer
+    from uwmarl.fusion.estimators import TrainedLocalizer
 
     with pytest.raises(ConfigError, match="is a training checkpoint .*expected a localizer"):
         TrainedLocalizer(str(files["uwmarl.training-checkpoint"]))

@@ -9,7 +9,8 @@ from tests.envs.conftest import Const, make, train_cfg
 from uwmarl.envs import AUVTrackingEnv
 from uwmarl.envs.config import SourceConfig, TargetConfig
 from uwmarl.envs.scenario import clearance, sample_free_points, site_bounds
-from uwmarl.envs.target import GridMatchEstimator, LocalizerSource, tracking_sensors
+from uwmarl.envs.target_feed import LocalizerSource
+from uwmarl.fusion.sources import GridMatchEstimator, tracking_sensors
 
 SITE = (-25.0, 25.0, -25.0, 25.0)
 

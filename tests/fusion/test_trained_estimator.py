@@ -9,11 +9,11 @@ from uwmarl.config import PhysicsConfig
 from uwmarl.envs import AUVTrackingEnv, EnvConfig
 from uwmarl.envs.config import LocalizerConfig as EnvLocalizerConfig
 from uwmarl.envs.config import SourceConfig
+from uwmarl.fusion.estimators import TrainedLocalizer
 from uwmarl.localization.config import LocalizerConfig
 from uwmarl.localization.dataset import DatasetSpec
-from uwmarl.localization.estimator import TrainedLocalizer
+from uwmarl.localization.experiment import DataPlan, train_run
 from uwmarl.localization.models import model_kwargs
-from uwmarl.localization.pipeline import DataPlan, train_run
 from uwmarl.physics import FieldTable, add_noise
 from uwmarl.utils import ConfigError
 

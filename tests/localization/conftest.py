@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from uwmarl.localization.dataset import DatasetSpec
-from uwmarl.localization.pipeline import DataPlan
+from uwmarl.localization.experiment import DataPlan
 
 
 def tiny_spec(**overrides) -> DatasetSpec:

@@ -9,8 +9,8 @@ from pathlib import Path
 import pytest
 
 from uwmarl.localization.config import LocalizerConfig
+from uwmarl.localization.experiment import train_run
 from uwmarl.localization.models import model_kwargs
-from uwmarl.localization.pipeline import train_run
 
 ROOT = Path(__file__).resolve().parents[2]
 TINY = [

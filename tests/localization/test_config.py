@@ -8,8 +8,8 @@ from hydra import compose, initialize_config_dir
 from uwmarl.cli._hydra import CONF_DIR
 from uwmarl.config import register_all, to_object
 from uwmarl.localization.config import LocalizerConfig
+from uwmarl.localization.experiment import DataPlan
 from uwmarl.localization.models import MODELS
-from uwmarl.localization.pipeline import DataPlan
 from uwmarl.utils.errors import ConfigError
 
 CONF = Path(CONF_DIR)

@@ -6,8 +6,8 @@ import pytest
 import torch
 
 from uwmarl.localization.config import LocalizerConfig
+from uwmarl.localization.experiment import load_localizer, train_run
 from uwmarl.localization.models import MODELS, model_kwargs
-from uwmarl.localization.pipeline import load_checkpoint, train_run
 from uwmarl.utils.io import load_verified
 
 SMALL = {
@@ -51,7 +51,7 @@ def test_logs_checkpoints_and_restore(make_plan, tmp_path):
     assert last["epoch"] == 3 and best["val_accuracy"] == max(h["val/accuracy"] for h in hist)
     assert m["train/best_epoch"] == best["epoch"]
     # a reloaded checkpoint gives the same logits as the model that was saved
-    model = load_checkpoint(str(tmp_path / "checkpoints" / "best.pt"), plan, name="cnn")
+    model = load_localizer(str(tmp_path / "checkpoints" / "best.pt"), plan, name="cnn")
     from uwmarl.localization.evaluate import predict_logits
 
     clean = plan.split("test", progress=False)
@@ -81,7 +81,7 @@ def test_fresh_positions_per_epoch_are_new_and_reproducible(make_plan, tmp_path,
     # the labels follow the fresh positions
     assert torch.equal(e2["label"], plan.spec.grid().index(e2["xy"]))
     # a run draws one fresh set for every epoch after the first
-    from uwmarl.localization.pipeline import DataPlan
+    from uwmarl.localization.experiment import DataPlan
 
     drawn = []
     real = DataPlan.fresh_train

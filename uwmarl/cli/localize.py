@@ -20,13 +20,13 @@ _SHORT = ("mode", "checkpoint", "runs")
 
 
 def _train(loc, plan, seed: int) -> dict:
-    from uwmarl.localization.pipeline import train_from_config
+    from uwmarl.localization.experiment import train_from_config
 
     return train_from_config(loc, plan, seed=seed, out_dir=run_dir())
 
 
 def _eval(loc, plan, seed: int) -> dict:
-    from uwmarl.localization.pipeline import eval_run
+    from uwmarl.localization.experiment import eval_run
 
     return eval_run(plan, checkpoint=loc.checkpoint, name=loc.name,
                     eval_batch_size=loc.eval_batch_size, n_inversion=loc.n_inversion,
@@ -37,7 +37,7 @@ MODES = {"train": _train, "eval": _eval}
 
 
 def task(cfg: DictConfig) -> None:
-    from uwmarl.localization.pipeline import DataPlan
+    from uwmarl.localization.experiment import DataPlan
 
     loc = to_object(cfg.localizer)
     if loc.num_threads > 0:

@@ -67,20 +67,8 @@ from torchrl.envs import EnvBase
 from uwmarl.envs import dynamics, graph, reward, scenario, sonar
 from uwmarl.envs.config import EnvConfig
 from uwmarl.envs.heuristic import HeuristicTracker
-from uwmarl.envs.target import (
-    ESTIMATORS,
-    TARGET_MOTIONS,
-    Arena,
-    EstimatorContext,
-    LocalizerSource,
-    NoisySource,
-    TargetEstimator,
-    TargetSource,
-    TruthSource,
-    eq16_noise_fn,
-    hed_field_fn,
-    tracking_sensors,
-)
+from uwmarl.envs.target_feed import SOURCES, TargetEstimator, TargetSource
+from uwmarl.envs.target_motion import TARGET_MOTIONS, Arena
 from uwmarl.envs.validate import validate_env_config
 from uwmarl.utils import ConfigError
 
@@ -109,7 +97,7 @@ class AUVTrackingEnv(EnvBase):
         device: torch device of every tensor.
         seed: seed of the env's generator (default 0).
         estimator, field_fn, noise_fn: override the ``localizer`` source's estimator, field
-            function and eq 16 noise (see :mod:`uwmarl.envs.target`); mainly for tests and for
+            function and eq 16 noise (see :mod:`uwmarl.envs.target_feed`); mainly for tests and for
             plugging in a trained localizer object directly.
     """
 
@@ -243,26 +231,12 @@ class AUVTrackingEnv(EnvBase):
 
     def _make_source(self, estimator, field_fn, noise_fn) -> TargetSource:
         src = self.config.source
-        if src.kind == "truth":
-            return TruthSource()
-        if src.kind == "noisy":
-            return NoisySource(src.noise_std_m)
-        loc = src.localizer
-        ph = loc.physics
-        site = tuple(float(v) for v in self.config.site_m)
-        sensors = tracking_sensors(site, loc.n_lines, loc.sensors_per_line, ph.depth_m[1])
-        if field_fn is None:
-            field_fn = hed_field_fn(sensors, ph, r_max_m=1.5 * self.diagonal)
-        if noise_fn is None:
-            noise_fn = eq16_noise_fn(loc.noise_floor_v_per_m)
-        if estimator is None:
-            ctx = EstimatorContext(field_fn, sensors, site, loc.grid_step_m, loc.checkpoint,
-                                   physics=ph)
-            estimator = ESTIMATORS[loc.estimator](ctx)
-        self.sensors_xyz = sensors
-        return LocalizerSource(
-            field_fn, noise_fn, estimator, eta=loc.noise_eta, refresh_every=loc.refresh_every
-        )
+        source = SOURCES[src.kind](src, site=self.config.site_m, diagonal_m=self.diagonal,
+                                   estimator=estimator, field_fn=field_fn,
+                                   noise_fn=noise_fn)  # fmt: skip
+        if hasattr(source, "sensors_xyz"):
+            self.sensors_xyz = source.sensors_xyz
+        return source
 
     def _make_specs(self) -> None:
         b, n = self.batch_size[0], self.n_agents

@@ -9,7 +9,8 @@ import math
 
 from uwmarl.envs.config import EnvConfig
 from uwmarl.envs.reward import EXPLORATION_MODES, REWARD_VARIANTS
-from uwmarl.envs.target import ESTIMATORS, TARGET_MOTIONS, TARGET_SOURCES
+from uwmarl.envs.target_feed import SOURCES, estimator_names
+from uwmarl.envs.target_motion import TARGET_MOTIONS
 from uwmarl.utils import ConfigError
 
 MAX_AGENTS = 8
@@ -180,7 +181,7 @@ def validate_env_config(
                 _fail(f"target.waypoints_m[{i}]", f"= {list(w)} lies outside the site {cfg.site_m}")
 
     src = cfg.source
-    _one_of("source.kind", src.kind, TARGET_SOURCES)
+    _one_of("source.kind", src.kind, SOURCES)
     _nonneg("source.noise_std_m", src.noise_std_m)
     if src.kind == "localizer":
         loc = src.localizer
@@ -192,4 +193,4 @@ def validate_env_config(
         _nonneg("source.localizer.noise_floor_v_per_m", loc.noise_floor_v_per_m)
         _positive("source.localizer.grid_step_m", loc.grid_step_m)
         if not estimator_given:
-            _one_of("source.localizer.estimator", loc.estimator, ESTIMATORS)
+            _one_of("source.localizer.estimator", loc.estimator, estimator_names())

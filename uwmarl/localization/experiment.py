@@ -233,7 +233,7 @@ def check_physics(path, trained: dict, plan: DataPlan) -> None:
                           "it anyway)")  # fmt: skip
 
 
-def load_checkpoint(path: str | None, plan: DataPlan, *, name: str | None,
+def load_localizer(path: str | None, plan: DataPlan, *, name: str | None,
                     allow_physics_mismatch: bool = False) -> nn.Module:
     """Rebuild a trained model from ``path`` and check it fits ``plan``'s data.
 
@@ -280,7 +280,7 @@ def eval_run(
     allow_physics_mismatch: bool = False,
 ) -> dict[str, float]:
     """Evaluate a checkpoint on the test split that ``plan`` generates (any seed / noise)."""
-    model = load_checkpoint(checkpoint, plan, name=name,
+    model = load_localizer(checkpoint, plan, name=name,
                             allow_physics_mismatch=allow_physics_mismatch)
     test = plan.split("test", progress=progress)
     out = {"localizer": model.checkpoint_name, "checkpoint": str(checkpoint)}

@@ -1,4 +1,4 @@
-"""A trained localizer as the tracking env's target estimator (the fusion of Algorithm 1).
+"""A trained localizer as the tracking env's target estimator (Algorithm 1, lines 4-6).
 
 ``TrainedLocalizer(path)`` rebuilds a network from a ``uwmarl-localize`` checkpoint and maps noisy
 sensor readings to a target position: complex ``(B, R, 3)`` V/m -> float64 ``(B, 2)`` m, using
@@ -15,9 +15,9 @@ import torch
 
 from uwmarl.localization.dataset import DatasetSpec
 from uwmarl.localization.evaluate import position_estimates
+from uwmarl.localization.experiment import CHECKPOINT_KIND, PHYSICS_KEYS, physics_mismatch
 from uwmarl.localization.features import make_features
 from uwmarl.localization.models import build_model
-from uwmarl.localization.pipeline import CHECKPOINT_KIND, PHYSICS_KEYS, physics_mismatch
 from uwmarl.utils.errors import ConfigError
 from uwmarl.utils.io import load_artifact
 

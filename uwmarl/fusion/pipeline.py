@@ -1,0 +1,146 @@
+"""Algorithm 1 end to end: train the localizer, train the trackers, evaluate the fused policy.
+
+1. **Localize.** Train the tracking-site localizer (stage 1) into ``localizer/``, or reuse
+   ``pipeline.localizer_checkpoint``.
+2. **Track.** Train the tracking policy (stage 2; a full ``uwmarl-train`` run folder) into
+   ``policy/``, or reuse ``pipeline.policy_checkpoint``.
+3. **Fuse.** Run the evaluation suite (:mod:`uwmarl.rl.suite`) on the paper scenario with the
+   target position from the trained localizer (the field of the true target at the same seafloor
+   sensors, eq 16 noise, the network's estimate every ``pipeline.refresh_every`` steps), next to
+   the same policy on the true position and the heuristic tracker on both.
+
+Every function takes config objects (dataclasses), never a ``DictConfig``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+from uwmarl.envs.config import EnvConfig, LocalizerConfig, SourceConfig
+from uwmarl.utils import ConfigError
+from uwmarl.utils.io import atomic_write_bytes, atomic_write_json, atomic_write_text
+
+#: the localizer metrics the fusion run reports next to the suite
+LOCALIZER_KEYS = ("test/accuracy", "test/err_mean_median_m", "test/err_mean_p90_m",
+                  "test/err_mean_rmse_m", "crlb/rmse_m")  # fmt: skip
+#: (variant, policy "pol" or "heuristic", target source "fused" or "truth")
+VARIANTS = (("fused", "pol", "fused"), ("truth", "pol", "truth"),
+            ("heuristic_fused", "heuristic", "fused"), ("heuristic_truth", "heuristic", "truth"))
+
+
+def train_localizer(pipe, loc, data, physics, *, seed: int, out: Path) -> tuple[str, dict]:
+    """Train the stage-1 localizer into ``out`` (or reuse ``pipe.localizer_checkpoint``);
+    (checkpoint path, metrics)."""
+    if pipe.localizer_checkpoint:
+        return str(pipe.localizer_checkpoint), {}
+    from uwmarl.localization.experiment import DataPlan, train_from_config
+
+    if pipe.localizer_epochs is not None:
+        loc = dataclasses.replace(loc, epochs=pipe.localizer_epochs)
+    if pipe.localizer_n_train is not None:
+        data = dataclasses.replace(data, n_train=pipe.localizer_n_train)
+    plan = DataPlan.from_config(data, physics)
+    metrics = train_from_config(loc, plan, seed=seed, out_dir=out)
+    atomic_write_json(out / "metrics.json", metrics)
+    return str(out / "checkpoints" / "best.pt"), metrics
+
+
+def train_policy(pipe, algorithm, env, train, evaluation, *, seed: int, out: Path) -> str:
+    """Train the stage-2 policy into ``out`` (or reuse ``pipe.policy_checkpoint``); the
+    checkpoint path. The run folder is the one ``uwmarl-train`` writes."""
+    if pipe.policy_checkpoint:
+        return str(pipe.policy_checkpoint)
+    from uwmarl.rl.train import train_run
+
+    train_run(algorithm, env, train, evaluation, seed=seed, out_dir=out)
+    return str(out / "checkpoint.pt")
+
+
+def check_sites(base: EnvConfig, data) -> EnvConfig:
+    """``base`` (the evaluation env), after checking that the localizer's site is its site."""
+    if not isinstance(base, EnvConfig):
+        raise ConfigError("pipeline_eval_env must be an env config")
+    site = [float(v) for v in data.site_m]
+    if site != [float(v) for v in base.site_m]:
+        raise ConfigError(f"data.site_m {site} must equal the tracking site "
+                          f"env.site_m {list(base.site_m)} (use data=tracking50m)")  # fmt: skip
+    return base
+
+
+def fused_env_config(base: EnvConfig, data, physics, *, refresh_every: int,
+                     checkpoint: str) -> EnvConfig:
+    """``base`` with the target source of Algorithm 1: the trained localizer on the data's
+    sensors, earth model and noise."""
+    loc = LocalizerConfig(
+        physics=physics, n_lines=data.n_lines, sensors_per_line=data.sensors_per_line,
+        noise_eta=data.noise_eta, noise_floor_v_per_m=data.noise_floor_v_per_m,
+        refresh_every=refresh_every, estimator="trained", checkpoint=checkpoint,
+    )  # fmt: skip
+    return dataclasses.replace(base, source=SourceConfig(kind="localizer", localizer=loc))
+
+
+def run_fusion(*, pipe, suite, loc, data, physics, algorithm, env, train, evaluation,
+               eval_env: EnvConfig, seed: int, out: Path, log=print) -> dict:
+    """Algorithm 1 into the run folder ``out``; returns the flat metrics.
+
+    Writes ``localizer/``, ``policy/``, ``suite.md``, ``metrics.json`` (``localizer/...`` and
+    ``<variant>/<scenario>/<metric>`` for the :data:`VARIANTS`), and the fused Table I episode as
+    Fig 8 (``trajectory.png``, with the estimate error over time) and ``trajectory.gif``.
+    """
+    from uwmarl.rl.suite import (
+        checkpoint_policy_under_test,
+        markdown_table,
+        reference_policy_under_test,
+        run_suite,
+    )
+
+    if pipe.suite_episodes is not None:
+        suite = dataclasses.replace(suite, episodes=pipe.suite_episodes)
+    if pipe.suite_horizon is not None:
+        suite = dataclasses.replace(suite, horizon=pipe.suite_horizon)
+    check_sites(eval_env, data)  # before any training
+    loc_ckpt, loc_metrics = train_localizer(pipe, loc, data, physics, seed=seed,
+                                            out=out / "localizer")  # fmt: skip
+    configs = {"fused": fused_env_config(eval_env, data, physics, refresh_every=pipe.refresh_every,
+                                         checkpoint=loc_ckpt)}  # checks the sensors first
+    configs["truth"] = dataclasses.replace(configs["fused"], source=eval_env.source)
+    pol_ckpt = train_policy(pipe, algorithm, env, train, evaluation, seed=seed,
+                            out=out / "policy")  # fmt: skip
+    policies = {"pol": checkpoint_policy_under_test(pol_ckpt)}
+    policies["heuristic"] = reference_policy_under_test("heuristic", policies["pol"].n_agents)
+    metrics = {"localizer_checkpoint": loc_ckpt, "policy_checkpoint": pol_ckpt,
+               "refresh_every": pipe.refresh_every,
+               **{f"localizer/{k}": loc_metrics[k] for k in LOCALIZER_KEYS
+                  if k in loc_metrics}}  # fmt: skip
+    tables, fig = [], None
+    for variant, who, source in VARIANTS:
+        log(f"-- {variant}")
+        rows, flat, rollouts = run_suite(policies[who], configs[source], suite, log=log)
+        for r in rows:
+            r["policy"] = f"{policies[who].label} ({'localizer' if source == 'fused' else 'truth'})"
+        tables += rows
+        metrics.update({f"{variant}/{k}": v for k, v in flat.items()})
+        if variant == "fused" and "table1" in rollouts:
+            fig = rollouts["table1"]
+    metrics = {k: (None if isinstance(v, float) and v != v else v) for k, v in metrics.items()}
+    atomic_write_json(out / "metrics.json", metrics)
+    tables.sort(key=lambda r: suite.scenarios.index(r["scenario"]))
+    table = markdown_table(tables)
+    atomic_write_text(out / "suite.md", table)
+    if fig is not None:
+        write_fig8(fig, out, label=policies["pol"].label, dt_s=configs["fused"].auv.dt_s)
+    log(table.rstrip("\n"))
+    return metrics
+
+
+def write_fig8(rollout_scene, out: Path, *, label: str, dt_s: float) -> None:
+    """Fig 8 (``trajectory.png``: paths, estimates, estimate error over time) and an episode GIF
+    of the fused Table I episode ``(rollout, scene)``."""
+    from uwmarl.envs.render import episode_from_rollout, fig8_figure, png_bytes, render_episode
+
+    td, scene = rollout_scene
+    figure = fig8_figure(scene, episode_from_rollout(td), dt_s=dt_s,
+                         title=f"Fig 8: {label} with the trained localizer (Table I)")
+    atomic_write_bytes(out / "trajectory.png", png_bytes(figure))
+    render_episode(td, scene, gif=out / "trajectory.gif", every=10)
