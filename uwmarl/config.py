@@ -1,8 +1,11 @@
 """Typed config schemas, registered in Hydra's ConfigStore.
 
-Values live in ``conf/<group>/*.yaml``; their types live here. Each group YAML starts with
-``defaults: [<group>_schema, _self_]`` so Hydra validates it against the dataclass. Entry points
-call :func:`to_object` once and pass plain arguments below; nothing under ``uwmarl`` reads ``cfg``.
+One source of truth: the dataclass defaults are the values the default CLI run uses (Table I
+where the paper gives one, otherwise the measured recipe), so the Python API (``EnvConfig()``, ...)
+and the CLI run the same experiment. Each group YAML in ``conf/<group>/`` starts with
+``defaults: [<group>_schema, _self_]`` so Hydra validates it against the dataclass, and states only
+its deltas from those defaults (``tests/test_config_source.py`` checks both). Entry points call
+:func:`to_object` once and pass plain arguments below; nothing under ``uwmarl`` reads ``cfg``.
 
 Each stage keeps its schema next to its code (``uwmarl/<stage>/config.py``) and registers it with
 :func:`register` at import; :func:`register_all` imports them so one call sets up the store.
@@ -111,10 +114,11 @@ class DataConfig:
     ``uwmarl.localization.features``)."""
     resample_noise: bool = True
     """Draw fresh eq 16 noise for the training split every epoch (val / test noise is fixed)."""
-    resample_positions: bool = False
+    resample_positions: bool = True
     """Draw ``n_train`` fresh target positions (and nuisances) for every epoch after the first,
     from per-epoch streams of ``seed`` (a simulator is an unlimited data source; the forward
-    model costs ~1 s per 100k positions); false: one fixed training set, as in the paper."""
+    model costs ~1 s per 100k positions; README: one fixed 100k set overfits); false: one fixed
+    training set, as in the paper."""
     heading_range_rad: list[float] | None = None
     """Nuisance: dipole heading drawn uniformly from [lo, hi] rad per sample; ``None`` = fixed
     ``physics.heading_rad``."""

@@ -4,14 +4,6 @@ defaults:
   - data_schema
   - _self_
 name: tracking50m
-site_m: [-25.0, 25.0, -25.0, 25.0]
-n_lines: 1
-sensors_per_line: 40
-line_y_m: null
-noise_eta: 0.1
-noise_floor_v_per_m: 0.0
-cell_m: 1.0
-sampling: uniform
-n_train: 100000
-n_val: 10000
-n_test: 10000
+site_m: [-25.0, 25.0, -25.0, 25.0]   # Table I's tracking site
+cell_m: 1.0                          # 1 m cells: 50 x 50 = 2500 classes
+resample_positions: false            # one fixed set: the tracking-site localizer of README

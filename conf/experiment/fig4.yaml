@@ -6,13 +6,13 @@
 data:
   n_train: 5000
   resample_positions: false   # one fixed 5000-sample set, as in the paper
-  n_val: 2000
+  n_val: 2000                 # smaller held-out splits to match the small training set
   n_test: 2000
 localizer:
-  epochs: 20
-  lr: 3.0e-4
-  lr_schedule: constant
-  n_inversion: 0
+  epochs: 20                  # equal epochs for every batch size, within a CPU budget
+  lr: 3.0e-4                  # Table I (see above)
+  lr_schedule: constant       # the paper's
+  n_inversion: 0              # no gradient-inversion baseline: the sweep compares batch sizes
 hydra:
   sweeper:
     params:

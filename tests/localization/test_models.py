@@ -29,7 +29,8 @@ def test_logits_shape_and_gradients(name, head, shape):
 @pytest.mark.parametrize("name", sorted(MODELS))
 def test_input_norm_is_fitted_and_saved(name):
     cfg = LocalizerConfig(name=name, channels=[4] * 5, hidden=[8], rnn_hidden=8)
-    model = build_model(name, input_shape=(3, 1, 8), n_classes=4, **model_kwargs(name, cfg))
+    model = build_model(name, input_shape=(3, 1, 8), n_classes=4, grid_shape=(2, 2),
+                        **model_kwargs(name, cfg))
     x = torch.randn(100, 3, 1, 8) * torch.tensor([1.0, 10.0, 100.0]).view(1, 3, 1, 1) + 5
     model.norm.fit(x)
     z = model.norm(x)
@@ -59,9 +60,11 @@ def test_unknown_model_and_activation():
 
 def test_cnn_kernels_follow_table_1_and_clip_to_the_image():
     cfg = LocalizerConfig()
-    model = build_model("cnn", input_shape=(9, 8, 40), n_classes=4, **model_kwargs("cnn", cfg))
+    model = build_model("cnn", input_shape=(9, 8, 40), n_classes=4, grid_shape=(2, 2),
+                        **model_kwargs("cnn", cfg))
     convs = [m for m in model.features if isinstance(m, torch.nn.Conv2d)]
     assert [c.kernel_size for c in convs] == [(4, 4), (4, 4), (4, 8), (4, 8), (2, 8)]
-    one_line = build_model("cnn", input_shape=(9, 1, 40), n_classes=4, **model_kwargs("cnn", cfg))
+    one_line = build_model("cnn", input_shape=(9, 1, 40), n_classes=4, grid_shape=(2, 2),
+                           **model_kwargs("cnn", cfg))
     convs = [m for m in one_line.features if isinstance(m, torch.nn.Conv2d)]
     assert [c.kernel_size for c in convs] == [(1, 4), (1, 4), (1, 8), (1, 8), (1, 8)]

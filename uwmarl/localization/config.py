@@ -1,9 +1,11 @@
 """Config schema of the ``localizer`` group (``conf/localizer/*.yaml``).
 
-One dataclass covers every registered model: each YAML sets the fields its model reads (the CNN
-reads ``channels`` / ``kernels`` / ``pool``, the Elman net ``rnn_hidden`` / ``rnn_layers``, all of
-them ``hidden``). Training and run settings sit here too, so a sweep over ``localizer`` swaps the
-whole recipe. Registered at import as ``localizer/localizer_schema``.
+One dataclass covers every registered model (the CNN reads ``channels`` / ``kernels`` / ``pool``,
+the Elman net ``rnn_hidden`` / ``rnn_layers``, all of them ``hidden``). Its defaults are the paper's
+CNN and the training recipe all three models share, so ``conf/localizer/cnn.yaml`` is empty and
+the other options state only what their model does differently. Training and run settings sit
+here too, so a sweep over ``localizer`` swaps the whole recipe. Registered at import as
+``localizer/localizer_schema``.
 """
 
 from __future__ import annotations
@@ -29,20 +31,23 @@ class LocalizerConfig:
     """CNN: 2x2 max pooling after this layer (clipped like the kernels)."""
     hidden: list[int] = field(default_factory=lambda: [256])
     """Fully connected hidden widths before the softmax layer (Table I: 256)."""
-    head: str = "dense"
-    """Softmax layer: ``dense`` (one linear output per cell, the paper) or ``separable``
-    (logit of cell (ix, iy) = a[ix] + b[iy]; see ``models.SeparableLogits``)."""
+    head: str = "separable"
+    """Softmax layer: ``separable`` (logit of cell (ix, iy) = a[ix] + b[iy]; see
+    ``models.SeparableLogits``; README: +2.2 points at equal budget on the 4 km site) or ``dense``
+    (one linear output per cell, the paper)."""
     activation: str = "dsoft"
     """Hidden activation: ``dsoft`` (eq 30), ``relu``, ``tanh``, ``sigmoid``, ``softsign``."""
     rnn_hidden: int = 256
     """Elman: hidden state size."""
     rnn_layers: int = 1
     """Elman: stacked recurrent layers."""
-    epochs: int = 100
-    """Training epochs (paper: 100)."""
+    epochs: int = 60
+    """Training epochs (paper: 100; 60 of fresh positions at ``lr`` fit a CPU budget, README)."""
     batch_size: int = 256
-    lr: float = 3e-4
-    """Adam learning rate (Table I)."""
+    """Samples per optimiser step (Table I)."""
+    lr: float = 3e-3
+    """Adam learning rate (Table I: 3e-4; README's scan, CNN after 4 epochs: val accuracy 0.84 at
+    3e-3 against 0.55 at 3e-4)."""
     adam_eps: float = 1e-8
     """Adam stabilisation constant (Table I's sigma)."""
     lr_schedule: str = "cosine"
