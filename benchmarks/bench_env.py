@@ -13,8 +13,9 @@ Random actions crash AUVs into obstacles every few steps, so the default env res
 "no-termination" column (``terminate_on_collision = terminate_on_exit = False``) times the same
 regime as VMAS, without resets.
 
-``--localizer`` adds the ``localizer`` target source (field at 40 seafloor sensors, eq 16 noise,
-grid-match estimator, refreshed every 10 steps); it needs the physics stage (``uwmarl.physics``).
+``--localizer`` adds the ``localizer`` target source (field at 4 x 10 seafloor sensors, eq 16
+noise, grid-match estimator, refreshed every 10 steps: the setting the README's numbers were timed
+with, set here explicitly); it needs the physics stage (``uwmarl.physics``).
 VMAS is a benchmark-only extra: ``pip install -e '.[bench]'``.
 """
 
@@ -50,14 +51,16 @@ def _steps_for(b: int) -> int:
 
 def make_uwmarl(b: int, source: str = "truth", terminate: bool = True):
     from uwmarl.envs import AUVTrackingEnv, EnvConfig
-    from uwmarl.envs.config import SourceConfig, TargetConfig
+    from uwmarl.envs.config import LocalizerConfig, SourceConfig, TargetConfig
+
+    loc = LocalizerConfig(n_lines=4, sensors_per_line=10, refresh_every=10)
 
     cfg = EnvConfig(
         n_agents=2,
         random_start=True,
         capture_reset=True,
         target=TargetConfig(motion="random_waypoints"),
-        source=SourceConfig(kind=source),
+        source=SourceConfig(kind=source, localizer=loc),
         terminate_on_collision=terminate,
         terminate_on_exit=terminate,
     )

@@ -4,6 +4,5 @@ defaults:
   - train
   - _self_
 target:
-  motion: evasive
-  speed_mps: 1.5
-  flee_radius_m: 8.0
+  motion: evasive        # flees the nearest AUV within target.flee_radius_m
+  speed_mps: 1.5         # faster than the 1 m/s loop, as in the suite's evasive scenario

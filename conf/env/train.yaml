@@ -4,13 +4,10 @@ defaults:
   - env_schema
   - paper
   - _self_
-random_start: true
-capture_reset: true
-start_spacing_m: 3.5
-target_start_range_m: [5.0, 15.0]
-respawn_min_dist_m: 8.0
+random_start: true                    # random start point O, AUVs on a ring, random target
+capture_reset: true                   # respawn the target once an AUV reaches it
 auv:
-  current_mps: [0.1, -0.05]
-  force_noise_std: [5.0, 5.0, 2.0]
+  current_mps: [0.1, -0.05]           # a light current (the suite's disturbed scenario: 0.2, -0.1)
+  force_noise_std: [5.0, 5.0, 2.0]    # random forcing, N / N / N m per step
 target:
-  motion: random_waypoints
+  motion: random_waypoints            # the paper's training target

@@ -1,7 +1,8 @@
-"""Typed schema of the ``env`` config group (values in ``conf/env/*.yaml``).
+"""Typed schema of the ``env`` config group (``conf/env/*.yaml`` state deltas from it).
 
 The defaults reproduce the tracking scenario of Table I (50 m x 50 m site, two AUVs, four
-obstacles). Everything the paper leaves open is chosen here and documented at the field:
+obstacles; ``env=paper`` adds nothing to them). Everything the paper leaves open is chosen here
+and documented at the field:
 
 * **Vehicle.** The paper's 3-DOF model (eqs 1-5) needs a mass matrix and damping. We use the
   REMUS 100 coefficients identified by Prestero (2001), *Verification of a six-degree of freedom
@@ -160,16 +161,18 @@ class LocalizerConfig:
 
     physics: PhysicsConfig = field(default_factory=lambda: PhysicsConfig(depth_m=[0.0, 20.0]))
     """Layered sea of the tracking site (default: 20 m of water, as ``physics=shallow20m``)."""
-    n_lines: int = 4
-    """Sensor lines parallel to x across the site."""
-    sensors_per_line: int = 10
+    n_lines: int = 1
+    """Sensor lines parallel to x across the site (default: one line of 40, the layout of
+    ``data=tracking50m`` that the tracking-site localizer is trained on)."""
+    sensors_per_line: int = 40
     """Sensors per line, evenly spaced in x."""
     noise_eta: float = 0.1
     """Relative noise eta of eq 16."""
     noise_floor_v_per_m: float = 0.0
     """Additive noise floor in V/m (0 = off)."""
-    refresh_every: int = 10
-    """The estimate is recomputed every k env steps (and at reset); it is held in between."""
+    refresh_every: int = 1
+    """The estimate is recomputed every k env steps (and at reset); it is held in between
+    (default: every step, 0.2 s)."""
     estimator: str = "grid_match"
     """Registered estimator name (``grid_match``: nearest field on a grid; trained nets later)."""
     checkpoint: str | None = None
