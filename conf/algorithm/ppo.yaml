@@ -1,21 +1,10 @@
 # PPO for one AUV (N = 1), the on-policy baseline of Fig 6: ClipPPOLoss + GAE.
-# lr, gamma and hidden from Table I; PPO's own values are common defaults.
+# lr, gamma, hidden and the minibatch from Table I, PPO's own values common defaults (all schema
+# defaults, uwmarl/rl/config.py).
 defaults:
   - algorithm_schema
   - _self_
 name: ppo
-n_agents: 1
-centralised_critic: false
-share_actor_params: false
-hidden: 256
-depth: 2
-lr: 3.0e-4
-gamma: 0.99
-batch_size: 256              # minibatch
-grad_clip: 1.0
-reward_scale: 1.0e-2
-clip_epsilon: 0.2
-gae_lambda: 0.95
-ppo_epochs: 10
-entropy_coef: 1.0e-3
-critic_coef: 1.0
+n_agents: 1                  # single-AUV baseline
+centralised_critic: false    # one AUV: nothing to centralise
+grad_clip: 1.0               # PPO's common max gradient norm (the SAC family clips at 10)

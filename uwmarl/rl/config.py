@@ -1,9 +1,10 @@
 """Typed schemas of the ``algorithm``, ``train`` and ``eval`` config groups.
 
-Values live in ``conf/algorithm/<name>.yaml`` (one file per registered algorithm, the file name is
-the registry key), ``conf/train/*.yaml`` and ``conf/eval/*.yaml``. Defaults follow Table I where the
-paper gives a value (lr 3e-4, gamma 0.99, soft update 0.01, alpha 0.2, replay buffer 5e4, batch 256,
-hidden 256, 100 epochs); everything else is documented at its field.
+The defaults are the values of the default run (MASAC, ``conf/algorithm/masac.yaml`` is empty):
+Table I where the paper gives a value (lr 3e-4, gamma 0.99, soft update 0.01, alpha 0.2, replay
+buffer 5e4, batch 256, hidden 256, 100 epochs); everything else is documented at its field.
+``conf/algorithm/<name>.yaml`` (one file per registered algorithm, the file name is the registry
+key), ``conf/train/*.yaml`` and ``conf/eval/*.yaml`` state only their deltas from them.
 """
 
 from __future__ import annotations
