@@ -1,5 +1,5 @@
+# The field along the sensor line at 401 source positions, plotted. Every value is the schema
+# default (FieldConfig in uwmarl/config.py).
 defaults:
   - field_schema
   - _self_
-n_sources: 401
-plot: true
