@@ -16,7 +16,7 @@ import pytest
 import uwmarl.cli.pipeline  # noqa: F401 - registers the pipeline schema
 from uwmarl.cli._hydra import precheck
 
-T, E, L, P, F, FI = ("uwmarl_train", "uwmarl_eval", "config", "uwmarl_pipeline", "config",
+T, E, L, P, F, FI = ("uwmarl_train", "uwmarl_eval", "uwmarl_localize", "uwmarl_pipeline", "config",
                      "uwmarl_train_figures")  # fmt: skip
 CASES = [
     # algorithm (uwmarl-train)

@@ -7,8 +7,7 @@ import torch
 
 from uwmarl.config import PhysicsConfig
 from uwmarl.envs import AUVTrackingEnv, EnvConfig
-from uwmarl.envs.config import LocalizerConfig as EnvLocalizerConfig
-from uwmarl.envs.config import SourceConfig
+from uwmarl.envs.config import LocalizerFeedConfig, SourceConfig
 from uwmarl.fusion.estimators import TrainedLocalizer
 from uwmarl.localization.config import LocalizerConfig
 from uwmarl.localization.dataset import DatasetSpec
@@ -56,7 +55,7 @@ def test_estimator_maps_readings_to_positions(checkpoint):
 
 
 def _env_cfg(path, per_line=8, seabed=1.0):
-    loc = EnvLocalizerConfig(
+    loc = LocalizerFeedConfig(
         physics=PhysicsConfig(freq_hz=5.0, depth_m=[0.0, 20.0],
                               conductivity_s_per_m=[1e-8, 3.33, seabed]),
         n_lines=1, sensors_per_line=per_line, estimator="trained", checkpoint=path,

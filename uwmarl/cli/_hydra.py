@@ -37,6 +37,7 @@ from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf
 
 from uwmarl.config import check_ranges, register_all
+from uwmarl.utils import ConfigError, TrainingDiverged
 
 CONF_DIR = str(Path(__file__).resolve().parents[2] / "conf")
 MAX_PRECHECK = 256  # sweep combinations composed up front (larger sweeps check the first ones)
@@ -167,7 +168,7 @@ def cli(task: Callable[[DictConfig], object], *, config_name: str = "config") ->
         multirun = HydraConfig.get().mode == RunMode.MULTIRUN
         try:
             task(cfg)
-        except ValueError as exc:  # ConfigError and validation errors: one line, no traceback
+        except (ConfigError, TrainingDiverged) as exc:  # user input / divergence: one line
             print(f"error: {exc}", file=sys.stderr)
             if not multirun:
                 sys.exit(2)
@@ -185,6 +186,10 @@ def cli(task: Callable[[DictConfig], object], *, config_name: str = "config") ->
         print(run_dir())
 
     def main() -> None:
+        if not Path(CONF_DIR).is_dir():  # the commands read conf/ of a source checkout
+            print(f"error: config folder {CONF_DIR} not found; install uwmarl from its source "
+                  "checkout with `make install` (pip install -e .)", file=sys.stderr)  # fmt: skip
+            sys.exit(2)
         error = precheck(config_name, sys.argv[1:])
         if error is not None and os.environ.get("HYDRA_FULL_ERROR") != "1":
             print(f"error: {error}", file=sys.stderr)

@@ -3,11 +3,10 @@ localizer, or plot runs' training curves (``mode=figures runs=DIR``, also ``uwma
 runs=DIR``). Writes ``metrics.json`` into the run folder and prints the folder last.
 
 ``mode``, ``checkpoint`` and ``runs`` are short for ``localizer.mode`` etc.
+(``conf/uwmarl_localize.yaml``).
 """
 
 from __future__ import annotations
-
-import sys
 
 from omegaconf import DictConfig
 
@@ -15,8 +14,6 @@ from uwmarl.cli._hydra import cli, run_dir
 from uwmarl.config import to_object
 from uwmarl.utils.errors import ConfigError
 from uwmarl.utils.io import atomic_write_json
-
-_SHORT = ("mode", "checkpoint", "runs")
 
 
 def _train(loc, plan, seed: int) -> dict:
@@ -60,28 +57,9 @@ def task(cfg: DictConfig) -> None:
         print(f"{k}: {v:.6g}" if isinstance(v, float) else f"{k}: {v}")
 
 
-def _expand_short(argv: list[str]) -> list[str]:
-    """``mode=eval`` -> ``localizer.mode=eval`` (likewise ``checkpoint``, ``runs``)."""
-    out = []
-    for a in argv:
-        key = a.split("=", 1)[0]
-        out.append(f"localizer.{a}" if "=" in a and key in _SHORT else a)
-    return out
-
-
-_main = cli(task)
-
-
-def main() -> None:
-    sys.argv = [sys.argv[0], *_expand_short(sys.argv[1:])]
-    _main()
-
-
-def figures_main() -> None:
-    """``uwmarl-localize-figures runs=DIR``: ``uwmarl-localize mode=figures runs=DIR``."""
-    sys.argv = [sys.argv[0], "localizer.mode=figures", *_expand_short(sys.argv[1:])]
-    _main()
-
+main = cli(task, config_name="uwmarl_localize")
+# uwmarl-localize-figures runs=DIR == uwmarl-localize mode=figures runs=DIR
+figures_main = cli(task, config_name="uwmarl_localize_figures")
 
 if __name__ == "__main__":
     main()

@@ -156,7 +156,7 @@ class TargetConfig:
 
 
 @dataclass
-class LocalizerConfig:
+class LocalizerFeedConfig:
     """The localization stage as a target-position source: seafloor sensors, eq 16, estimator."""
 
     physics: PhysicsConfig = field(default_factory=lambda: PhysicsConfig(depth_m=[0.0, 20.0]))
@@ -189,7 +189,7 @@ class SourceConfig:
     """``truth``, ``noisy`` (Gaussian) or ``localizer`` (the localization stage)."""
     noise_std_m: float = 1.0
     """``noisy``: std of the Gaussian error per axis in m."""
-    localizer: LocalizerConfig = field(default_factory=LocalizerConfig)
+    localizer: LocalizerFeedConfig = field(default_factory=LocalizerFeedConfig)
     """``localizer``: sensors, noise and estimator."""
 
 

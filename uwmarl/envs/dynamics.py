@@ -38,11 +38,23 @@ def rotation(theta: Tensor) -> Tensor:
     )
 
 
+def to_body(vec: Tensor, cos: Tensor, sin: Tensor) -> Tensor:
+    """Earth-fixed (..., 2) vectors in the body frame of heading theta: J(theta)^T v (eq 3's
+    rotation, transposed); ``cos`` / ``sin`` of theta broadcast against ``vec[..., 0]``."""
+    x, y = vec[..., 0], vec[..., 1]
+    return torch.stack([cos * x + sin * y, cos * y - sin * x], -1)
+
+
+def to_earth(vec: Tensor, cos: Tensor, sin: Tensor) -> Tensor:
+    """Body-frame (..., 2) vectors in the earth frame: J(theta) v (eq 3)."""
+    x, y = vec[..., 0], vec[..., 1]
+    return torch.stack([cos * x - sin * y, sin * x + cos * y], -1)
+
+
 def body_to_earth(nu: Tensor, theta: Tensor) -> Tensor:
     """J(theta) nu without forming J: (..., 3), (...,) -> (..., 3) earth-fixed rates."""
-    c, s = torch.cos(theta), torch.sin(theta)
-    u, v, r = nu.unbind(-1)
-    return torch.stack([c * u - s * v, s * u + c * v, r], -1)
+    xy = to_earth(nu[..., :2], torch.cos(theta), torch.sin(theta))
+    return torch.cat([xy, nu[..., 2:]], -1)
 
 
 def coriolis(nu: Tensor, mass: Tensor) -> Tensor:

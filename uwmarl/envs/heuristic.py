@@ -19,6 +19,8 @@ from __future__ import annotations
 import torch
 from tensordict import TensorDictBase
 
+from uwmarl.envs.dynamics import to_body
+
 
 class HeuristicTracker:
     """Policy-like callable: ``tracker(td)`` writes ``("agents", "action")`` and returns ``td``."""
@@ -91,7 +93,7 @@ class HeuristicTracker:
             (self.wall - (self.bounds[1] - xy)) / self.wall
         ).clamp(0, 1)
         px, py = push[..., 0] * 2.0, push[..., 1] * 2.0
-        desired = desired + torch.stack([cos_t * px + sin_t * py, -sin_t * px + cos_t * py], -1)
+        desired = desired + to_body(torch.stack([px, py], -1), cos_t, sin_t)
 
         err = torch.atan2(desired[..., 1], desired[..., 0])
         v_des = (self.k_speed * (dist_t - self.standoff)).clamp(0.0, self.vmax)

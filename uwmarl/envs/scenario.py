@@ -13,6 +13,8 @@ import math
 import torch
 from torch import Tensor
 
+from uwmarl.envs.dynamics import to_earth
+
 
 def obstacle_distance(pos: Tensor, centres: Tensor, radii: Tensor) -> Tensor:
     """Distance from points to obstacle surfaces (negative inside): (..., 2) -> (..., K) in m."""
@@ -123,8 +125,7 @@ def sample_random_starts(
     origin = uniform_points(n_envs, m, bounds, generator)  # (B, M, 2)
     rot = torch.rand(n_envs, m, generator=generator, device=dev, dtype=dt) * (2 * math.pi)
     off = ring_offsets(n_agents, spacing_m, dtype=dt, device=dev)  # (N, 2)
-    c, s = torch.cos(rot)[..., None], torch.sin(rot)[..., None]
-    rotated = torch.stack([c * off[:, 0] - s * off[:, 1], s * off[:, 0] + c * off[:, 1]], -1)
+    rotated = to_earth(off, torch.cos(rot)[..., None], torch.sin(rot)[..., None])  # (B, M, N, 2)
     auv = origin.unsqueeze(-2) + rotated  # (B, M, N, 2)
     score = (clearance(auv, bounds, centres, radii) - min_clearance).amin(-1)
     auv_xy = pick_candidate(auv, score)
@@ -143,3 +144,4 @@ def sample_random_starts(
         torch.rand(n_envs, n_agents, generator=generator, device=dev, dtype=dt) * 2 - 1
     ) * math.pi
     return auv_xy, heading, target_xy
+

@@ -17,9 +17,9 @@ from __future__ import annotations
 import dataclasses
 from pathlib import Path
 
-from uwmarl.envs.config import EnvConfig, LocalizerConfig, SourceConfig
+from uwmarl.envs.config import EnvConfig, LocalizerFeedConfig, SourceConfig
 from uwmarl.utils import ConfigError
-from uwmarl.utils.io import atomic_write_bytes, atomic_write_json, atomic_write_text
+from uwmarl.utils.io import atomic_write_bytes, atomic_write_json, atomic_write_text, json_safe
 
 #: the localizer metrics the fusion run reports next to the suite
 LOCALIZER_KEYS = ("test/accuracy", "test/err_mean_median_m", "test/err_mean_p90_m",
@@ -72,7 +72,7 @@ def fused_env_config(base: EnvConfig, data, physics, *, refresh_every: int,
                      checkpoint: str) -> EnvConfig:
     """``base`` with the target source of Algorithm 1: the trained localizer on the data's
     sensors, earth model and noise."""
-    loc = LocalizerConfig(
+    loc = LocalizerFeedConfig(
         physics=physics, n_lines=data.n_lines, sensors_per_line=data.sensors_per_line,
         noise_eta=data.noise_eta, noise_floor_v_per_m=data.noise_floor_v_per_m,
         refresh_every=refresh_every, estimator="trained", checkpoint=checkpoint,
@@ -123,7 +123,7 @@ def run_fusion(*, pipe, suite, loc, data, physics, algorithm, env, train, evalua
         metrics.update({f"{variant}/{k}": v for k, v in flat.items()})
         if variant == "fused" and "table1" in rollouts:
             fig = rollouts["table1"]
-    metrics = {k: (None if isinstance(v, float) and v != v else v) for k, v in metrics.items()}
+    metrics = json_safe(metrics)
     atomic_write_json(out / "metrics.json", metrics)
     tables.sort(key=lambda r: suite.scenarios.index(r["scenario"]))
     table = markdown_table(tables)

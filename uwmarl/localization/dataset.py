@@ -67,6 +67,15 @@ class DatasetSpec:
     water_depth_range_m: tuple[float, float] | None = None
     n_nuisance_models: int = 8
 
+    def physics(self):
+        """The earth model and source as a :class:`uwmarl.config.PhysicsConfig`."""
+        from uwmarl.config import PhysicsConfig
+
+        return PhysicsConfig(freq_hz=self.freq_hz, depth_m=list(self.depth_m),
+                             conductivity_s_per_m=list(self.conductivity_s_per_m),
+                             moment_am=self.moment_am, heading_rad=self.heading_rad,
+                             source_depth_m=self.source_depth_m)  # fmt: skip
+
     @classmethod
     def from_config(cls, data: object, physics: object) -> DatasetSpec:
         """Build (and validate) from a ``DataConfig`` and a ``PhysicsConfig``."""
@@ -107,14 +116,11 @@ class DatasetSpec:
         self.sensors()
         if self.sampling not in SAMPLINGS:
             raise ConfigError(f"unknown data.sampling '{self.sampling}'; choose from {SAMPLINGS}")
-        if len(self.conductivity_s_per_m) != len(self.depth_m) + 1:
+        self.physics().field_kwargs()  # the one layered-model and water-column check
+        if not self.source_depth_m < self.seafloor_m:  # the sensors lie on the seafloor
             raise ConfigError(
-                "physics.conductivity_s_per_m needs one value per layer (len(depth_m) + 1)"
-            )
-        if not 0 < self.source_depth_m < self.seafloor_m:
-            raise ConfigError(
-                f"physics.source_depth_m={self.source_depth_m} must lie in the water column "
-                f"(0, {self.seafloor_m})"
+                f"physics.source_depth_m={self.source_depth_m} must lie above the seafloor "
+                f"sensors (z = {self.seafloor_m} m)"
             )
         if self.moment_range_am is not None and not self.moment_range_am[0] > 0:
             raise ConfigError("data.moment_range_am must be positive")
@@ -297,6 +303,14 @@ def load_split(
     return data
 
 
+def check_noise(eta: float, floor_v_per_m: float) -> None:
+    """ConfigError naming ``data.noise_eta`` / ``data.noise_floor_v_per_m`` if negative."""
+    if eta < 0:
+        raise ConfigError(f"data.noise_eta must be >= 0, got {eta}")
+    if floor_v_per_m < 0:
+        raise ConfigError(f"data.noise_floor_v_per_m must be >= 0, got {floor_v_per_m}")
+
+
 def noisy_field(
     field: torch.Tensor,
     *,
@@ -308,10 +322,7 @@ def noisy_field(
     """Eq 16 noise on a clean field ``(n, R, 3)`` -> complex128, deterministic in ``seed``."""
     from uwmarl.physics import add_noise
 
-    if eta < 0:
-        raise ConfigError(f"data.noise_eta must be >= 0, got {eta}")
-    if floor_v_per_m < 0:
-        raise ConfigError(f"data.noise_floor_v_per_m must be >= 0, got {floor_v_per_m}")
+    check_noise(eta, floor_v_per_m)
     g = torch.Generator().manual_seed(seed)
     parts = [
         add_noise(f.to(torch.complex128), eta, generator=g, floor=floor_v_per_m)

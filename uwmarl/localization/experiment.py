@@ -18,6 +18,7 @@ from torch import nn
 
 from uwmarl.localization.dataset import (
     DatasetSpec,
+    check_noise,
     generate_split,
     load_split,
     noisy_field,
@@ -72,12 +73,7 @@ class DataPlan:
             resample_positions=bool(data.resample_positions),
             cache_dir=data.cache_dir,
         )
-        if plan.noise_eta < 0:
-            raise ConfigError(f"data.noise_eta must be >= 0, got {plan.noise_eta}")
-        if plan.noise_floor_v_per_m < 0:
-            raise ConfigError(
-                f"data.noise_floor_v_per_m must be >= 0, got {plan.noise_floor_v_per_m}"
-            )
+        check_noise(plan.noise_eta, plan.noise_floor_v_per_m)
         n_channels(plan.representation)
         return plan
 

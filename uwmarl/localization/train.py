@@ -35,6 +35,53 @@ def lr_factor(schedule: str, step: int, total: int) -> float:
     return 0.5 * (1.0 + math.cos(math.pi * min(step, total) / max(total, 1)))
 
 
+def check_recipe(*, epochs: int, batch_size: int, lr: float, lr_schedule: str) -> None:
+    """ConfigError naming the ``localizer.*`` key of an unusable training recipe."""
+    if epochs < 1:
+        raise ConfigError(f"localizer.epochs must be >= 1, got {epochs}")
+    if batch_size < 1:
+        raise ConfigError(f"localizer.batch_size must be >= 1, got {batch_size}")
+    if not lr > 0:
+        raise ConfigError(f"localizer.lr must be > 0, got {lr}")
+    if lr_schedule not in LR_SCHEDULES:
+        raise ConfigError(f"unknown localizer.lr_schedule '{lr_schedule}'; use {LR_SCHEDULES}")
+
+
+def fit_epoch(model, opt, sched, loss_fn, x, labels, perm, *, batch_size: int,
+              bar_label: str, progress: bool) -> tuple[float, int]:
+    """One pass of minibatches over ``perm``: (summed loss, correct predictions)."""
+    model.train()
+    loss_sum, correct = 0.0, 0
+    # per-step bar on a terminal only; logs get the one-line epoch summary
+    bar = tqdm(perm.split(batch_size), desc=bar_label, leave=False,
+               disable=not (progress and sys.stderr.isatty()))  # fmt: skip
+    for idx in bar:
+        xb, yb = x[idx], labels[idx]
+        logits = model(xb)
+        loss = loss_fn(logits, yb)
+        opt.zero_grad(set_to_none=True)
+        loss.backward()
+        opt.step()
+        sched.step()
+        loss_sum += float(loss.detach()) * idx.numel()
+        correct += int((logits.argmax(-1) == yb).sum())
+    return loss_sum, correct
+
+
+def save_epoch(out_dir: Path, history: list, writer, state: dict, *, best: bool) -> None:
+    """TensorBoard scalars of the last history row, ``history.json``, ``checkpoints/last.pt``
+    (and ``best.pt`` when ``best``)."""
+    row = history[-1]
+    for k, v in row.items():
+        if k != "epoch":
+            writer.add_scalar(k, v, row["epoch"])
+    writer.flush()
+    atomic_write_json(out_dir / "history.json", history)
+    atomic_torch_save(state, out_dir / "checkpoints" / "last.pt")
+    if best:
+        atomic_torch_save(state, out_dir / "checkpoints" / "best.pt")
+
+
 def train(
     model: nn.Module,
     *,
@@ -60,14 +107,7 @@ def train(
     ``checkpoint_meta`` is stored in every checkpoint next to the weights (model name,
     constructor arguments, input shape, grid).
     """
-    if epochs < 1:
-        raise ConfigError(f"localizer.epochs must be >= 1, got {epochs}")
-    if batch_size < 1:
-        raise ConfigError(f"localizer.batch_size must be >= 1, got {batch_size}")
-    if not lr > 0:
-        raise ConfigError(f"localizer.lr must be > 0, got {lr}")
-    if lr_schedule not in LR_SCHEDULES:
-        raise ConfigError(f"unknown localizer.lr_schedule '{lr_schedule}'; use {LR_SCHEDULES}")
+    check_recipe(epochs=epochs, batch_size=batch_size, lr=lr, lr_schedule=lr_schedule)
     torch.manual_seed(seed)
     out_dir = Path(out_dir)
     opt = torch.optim.Adam(model.parameters(), lr=lr, eps=adam_eps, weight_decay=weight_decay)
@@ -87,23 +127,11 @@ def train(
         t0 = time.perf_counter()
         if epoch > 1:
             x, train_labels = train_data(epoch)
-        model.train()
         perm = torch.randperm(n, generator=shuffle)
-        loss_sum, correct = 0.0, 0
         lr_now = opt.param_groups[0]["lr"]
-        # per-step bar on a terminal only; logs get the one-line epoch summary below
-        bar = tqdm(perm.split(batch_size), desc=f"epoch {epoch}/{epochs}", leave=False,
-                   disable=not (progress and sys.stderr.isatty()))
-        for idx in bar:
-            xb, yb = x[idx], train_labels[idx]
-            logits = model(xb)
-            loss = loss_fn(logits, yb)
-            opt.zero_grad(set_to_none=True)
-            loss.backward()
-            opt.step()
-            sched.step()
-            loss_sum += float(loss.detach()) * idx.numel()
-            correct += int((logits.argmax(-1) == yb).sum())
+        loss_sum, correct = fit_epoch(model, opt, sched, loss_fn, x, train_labels, perm,
+                                      batch_size=batch_size, bar_label=f"epoch {epoch}/{epochs}",
+                                      progress=progress)  # fmt: skip
         train_s = time.perf_counter() - t0
         val_logits = predict_logits(model, val_inputs, batch_size=eval_batch_size)
         row = {
@@ -117,11 +145,6 @@ def train(
             "time/samples_per_s": n / train_s,
         }
         history.append(row)
-        for k, v in row.items():
-            if k != "epoch":
-                writer.add_scalar(k, v, epoch)
-        writer.flush()
-        atomic_write_json(out_dir / "history.json", history)
         state = {
             **checkpoint_meta,
             "state_dict": model.state_dict(),
@@ -130,10 +153,8 @@ def train(
             "epoch": epoch,
             "val_accuracy": row["val/accuracy"],
         }
-        atomic_torch_save(state, out_dir / "checkpoints" / "last.pt")
-        if row["val/accuracy"] > best:
-            best = row["val/accuracy"]
-            atomic_torch_save(state, out_dir / "checkpoints" / "best.pt")
+        save_epoch(out_dir, history, writer, state, best=row["val/accuracy"] > best)
+        best = max(best, row["val/accuracy"])
         if progress:
             print(
                 f"epoch {epoch:3d}  train/loss {row['train/loss']:.4f}  "

@@ -106,3 +106,33 @@ def episode_rows(env: AUVTrackingEnv, policy, *, horizon: int, seed: int):
         stats.step(td[:, t], alive=~before[:, t])
     stats.close_all()
     return stats.rows, td
+
+
+def evaluate_report(policy, env_cfg, ecfg, out) -> dict:
+    """``ecfg.episodes`` deterministic episodes per seed over ``ecfg.seeds`` seeds of a policy
+    under test (:class:`uwmarl.rl.suite.PolicyUnderTest`) on ``env_cfg``, written into the folder
+    ``out``: ``metrics.json`` (flat means and ``<metric>_ci95``; returned), ``episodes.json``,
+    ``trajectory.png`` (first episode)."""
+    from uwmarl.envs.render import render_episode
+    from uwmarl.rl.metrics import ci95
+    from uwmarl.rl.suite import policy_env
+    from uwmarl.utils import ConfigError
+    from uwmarl.utils.io import atomic_write_json, json_safe
+
+    if ecfg.seeds < 1:
+        raise ConfigError(f"eval.seeds={ecfg.seeds} must be >= 1")
+    if ecfg.episodes < 1:
+        raise ConfigError(f"eval.episodes={ecfg.episodes} must be >= 1")
+    if ecfg.max_steps is not None and ecfg.max_steps < 1:
+        raise ConfigError(f"eval.max_steps={ecfg.max_steps} must be >= 1")
+    env = policy_env(policy, env_cfg, ecfg.episodes)
+    horizon = ecfg.max_steps or env_cfg.max_steps
+    rows, first = seeded_episode_rows(env, policy.make(env), horizon=horizon, seed=ecfg.seed,
+                                      seeds=ecfg.seeds)  # fmt: skip
+    metrics = json_safe({"policy": policy.label, "n_agents": env.n_agents, "seeds": ecfg.seeds,
+                         "horizon_steps": horizon, **summarise(rows),
+                         **ci95(rows)})  # fmt: skip
+    atomic_write_json(out / "metrics.json", metrics)
+    atomic_write_json(out / "episodes.json", [json_safe(r) for r in rows])
+    render_episode(first, env.scene(), png=out / "trajectory.png")
+    return metrics

@@ -338,3 +338,60 @@ def markdown_table(rows: list[dict]) -> str:
                  *(_cell(r, k, f) for k, _, f in TABLE)]  # fmt: skip
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
+
+
+# ---------------------------------------------------------------------------------- reports
+
+
+def named_policy_under_test(name: str, checkpoint: str | None, n_agents: int) -> PolicyUnderTest:
+    """``policy=<name>`` (``checkpoint`` with ``checkpoint=PATH``, or a reference policy) as a
+    policy to evaluate; ConfigError naming the key otherwise."""
+    if name == "checkpoint":
+        if not checkpoint:
+            raise ConfigError("checkpoint= is required with policy=checkpoint "
+                              f"(or policy={'|'.join(REFERENCE_POLICIES)})")  # fmt: skip
+        return checkpoint_policy_under_test(checkpoint)
+    if name in REFERENCE_POLICIES:
+        return reference_policy_under_test(name, n_agents)
+    raise ConfigError(f"policy={name!r}: use checkpoint, {', '.join(REFERENCE_POLICIES)}")
+
+
+def suite_report(policy: PolicyUnderTest, env_cfg: EnvConfig, s: SuiteConfig, out,
+                 log=print) -> str:
+    """Every scenario of the suite for one policy, written into the folder ``out``: ``suite.md``
+    (the table, also returned), ``suite.json`` (flat), ``suite_rows.json``,
+    ``trajectory_<scenario>.png``."""
+    from uwmarl.envs.render import render_episode
+    from uwmarl.utils.io import atomic_write_json, atomic_write_text
+
+    rows, flat, rollouts = run_suite(policy, env_cfg, s, log=log)
+    meta = {"suite": s.name, "policy": policy.label, "source": policy.source,
+            "n_agents": policy.n_agents, "seed": s.seed}  # fmt: skip
+    atomic_write_json(out / "suite.json", {**meta, **flat})
+    atomic_write_json(out / "suite_rows.json", rows)
+    table = markdown_table(rows)
+    atomic_write_text(out / "suite.md", table)
+    for name, (td, scene) in rollouts.items():
+        render_episode(td, scene, png=out / f"trajectory_{name}.png")
+    return table
+
+
+def seeds_report(paths: list[str], env_cfg: EnvConfig, s: SuiteConfig, out, log=print) -> str:
+    """The suite for one checkpoint per training seed: every seed's rows and, per scenario, the
+    mean and 95 % CI over seeds (``suite_rows.json``, ``suite.md``, the table returned)."""
+    from uwmarl.utils.io import atomic_write_json, atomic_write_text
+
+    per_seed = []
+    for i, path in enumerate(paths):
+        pol = checkpoint_policy_under_test(path)
+        log(f"-- {path}")
+        rows, _, _ = run_suite(pol, env_cfg, s, log=log)
+        for r in rows:
+            r["policy"] = f"{pol.label} #{i}"
+        per_seed.append(rows)
+    mean = across_seeds(per_seed, f"{pol.label}, {len(paths)} seeds")
+    rows = [r for group in zip(*per_seed, mean) for r in group]
+    atomic_write_json(out / "suite_rows.json", {"checkpoints": paths, "rows": rows})
+    table = markdown_table(rows)
+    atomic_write_text(out / "suite.md", table)
+    return table

@@ -159,3 +159,8 @@ def load_verified(path: str | os.PathLike, *, what: str = "file") -> Any:
         return torch.load(io.BytesIO(data), map_location="cpu", weights_only=False)
     except Exception as exc:  # noqa: BLE001 - any unpickling failure is a corrupt file to the user
         raise ConfigError(f"{what} {path} could not be read: {type(exc).__name__}") from None
+
+
+def json_safe(d: dict) -> dict:
+    """``d`` with NaN floats as ``None`` (JSON has no NaN; readers see a missing value)."""
+    return {k: (None if isinstance(v, float) and v != v else v) for k, v in d.items()}
