@@ -14,7 +14,7 @@ import sys
 import pytest
 
 import uwmarl.cli.pipeline  # noqa: F401 - registers the pipeline schema
-from uwmarl.cli._hydra import precheck
+from uwmarl.cli._hydra import CONF_DIR, precheck, sweep_combinations
 
 T, E, L, P, F, FI = ("uwmarl_train", "uwmarl_eval", "config", "uwmarl_pipeline", "config",
                      "uwmarl_train_figures")  # fmt: skip
@@ -136,6 +136,28 @@ def test_good_input_passes():
     for root in (T, E, L, P, FI):
         assert precheck(root, ["profile=quick"]) is None
     assert precheck(T, ["-m", "profile=quick", "seed=0,1", "algorithm=masac,sac"]) is None
+
+
+def test_a_sweep_declared_by_a_config_is_checked_job_by_job(tmp_path):
+    """``+experiment=...`` sweeps come from the config (``hydra.sweeper.params``): each of its jobs
+    is composed and validated too, in Hydra's job order (the command line wins for a key)."""
+    from hydra import initialize_config_dir
+
+    exp = tmp_path / "experiment"
+    exp.mkdir()
+    (exp / "badsweep.yaml").write_text(
+        "# @package _global_\nhydra:\n  sweeper:\n    params:\n      data.noise_eta: 0.1,-1\n")
+    extra = [f"hydra.searchpath=[file://{tmp_path}]"]
+    assert "data.noise_eta=-1" in precheck(L, ["-m", "+experiment=badsweep", *extra])
+    assert precheck(L, ["-m", "+experiment=badsweep", "data.noise_eta=0.2", *extra]) is None
+    with initialize_config_dir(config_dir=CONF_DIR, version_base="1.3"):
+        assert [j[0] for j in sweep_combinations(L, ["-m", "+experiment=fig3"])] == [
+            "localizer=cnn", "localizer=elman", "localizer=bp"]
+        assert sweep_combinations(L, ["-m", "+experiment=fig3", "localizer=bp"]) == [
+            ["localizer=bp", "+experiment=fig3"]]
+        jobs = sweep_combinations(T, ["-m", "algorithm=masac,isac,sac,ppo", "seed=0,1,2"])
+        assert len(jobs) == 12 and jobs[6] == ["algorithm=sac", "seed=0"]
+        assert sweep_combinations(T, ["seed=0,1"]) == [["seed=0,1"]]  # no -m: one job
 
 
 @pytest.mark.parametrize("module, argv, expect", [

@@ -4,7 +4,8 @@
 * :func:`cli` builds a console-script ``main`` around a task function ``task(cfg)``:
 
   1. **Before any work** (and before any job of a sweep starts) the command line is composed once
-     per sweep combination and every typed config node is validated (:func:`precheck`): Hydra's
+     per sweep combination (including the sweep a config declares in ``hydra.sweeper.params``,
+     e.g. ``+experiment=fig3``) and every typed config node is validated (:func:`precheck`): Hydra's
      own errors (unknown key, unknown group option, wrong type, bad override syntax) and values
      outside a schema's declared ``RANGES`` become one line, ``error: ...``, exit status 2. With
      ``HYDRA_FULL_ERROR=1`` Hydra's full message is shown instead.
@@ -94,6 +95,7 @@ def validate_tree(cfg: DictConfig) -> None:
 
 
 def _combinations(overrides: list[str], multirun: bool) -> list[list[str]]:
+    """The command line's own sweep: one override list per combination (or ``overrides``)."""
     if not multirun:
         return [overrides]
     from hydra.core.override_parser.overrides_parser import OverridesParser
@@ -104,21 +106,49 @@ def _combinations(overrides: list[str], multirun: bool) -> list[list[str]]:
     return [list(c) for c in itertools.islice(itertools.product(*choices), MAX_PRECHECK)]
 
 
-def precheck(config_name: str, args: list[str]) -> str | None:
-    """Compose ``args`` (each sweep combination with ``-m``) and validate: the one-line message
-    of the first problem, or ``None``."""
-    if any(a.split("=", 1)[0] in _PASS_THROUGH for a in args):
-        return None
+def _jobs(overrides: list[str], declared: dict) -> list[list[str]]:
+    """Every job's overrides in launch order, as Hydra's basic sweeper builds them: the sweep a
+    config declares (``hydra.sweeper.params``) first, the command line winning for a key."""
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    parsed = OverridesParser.create().parse_overrides(
+        [f"{k}={v}" for k, v in declared.items()] + overrides)
+    by_key: dict[str, list[str]] = {}
+    for o in parsed:
+        key = o.get_key_element()
+        by_key[key] = ([f"{key}={v}" for v in o.sweep_string_iterator()]
+                       if o.is_sweep_override() else [o.input_line])  # fmt: skip
+    return [list(c) for c in itertools.islice(itertools.product(*by_key.values()), MAX_PRECHECK)]
+
+
+def sweep_combinations(config_name: str, args: list[str]) -> list[list[str]]:
+    """The overrides of every job ``args`` launches, in job order (job ``i`` is folder
+    ``<i>_<overrides>``): one list without ``-m``; with ``-m`` every combination of the command
+    line's sweeps and of the sweep the composed config declares (``+experiment=fig3`` sweeps
+    ``localizer``). Must run inside Hydra's ``initialize_config_dir``."""
+    from hydra import compose
+
     multirun = any(a in ("-m", "--multirun") for a in args)
     overrides = [a for a in args if not a.startswith("-")]
+    combos = _combinations(overrides, multirun)
+    if not multirun:
+        return combos
+    first = compose(config_name=config_name, overrides=combos[0], return_hydra_config=True)
+    return _jobs(overrides, dict(first.hydra.sweeper.get("params") or {}))
+
+
+def precheck(config_name: str, args: list[str]) -> str | None:
+    """Compose ``args`` (each sweep combination with ``-m``, the config's declared sweep
+    included) and validate: the one-line message of the first problem, or ``None``."""
+    if any(a.split("=", 1)[0] in _PASS_THROUGH for a in args):
+        return None
     from hydra import compose, initialize_config_dir
     from hydra.errors import HydraException
     from omegaconf.errors import OmegaConfBaseException
 
     try:
-        combos = _combinations(overrides, multirun)
         with initialize_config_dir(config_dir=CONF_DIR, version_base="1.3"):
-            for combo in combos:
+            for combo in sweep_combinations(config_name, args):
                 cfg = compose(config_name=config_name, overrides=combo)
                 validate_tree(cfg)
     except ValueError as exc:  # ConfigError and other validation errors
