@@ -33,6 +33,10 @@ def test_pipeline_quick_writes_fused_metrics(tmp_path):
     assert list((pol / "tb").rglob("events.out.tfevents*"))
     assert "| table1 | masac (localizer) |" in (tmp_path / "suite.md").read_text()
     assert (tmp_path / "trajectory.png").stat().st_size > 1000
+    from uwmarl.envs.render import load_episode
+
+    episode, scene, meta = load_episode(tmp_path / "trajectory.npz")  # Fig 8, redrawable
+    assert meta["dt_s"] > 0 and "Fig 8" in meta["title"] and len(episode["estimate"]) > 1
     # reuse both checkpoints: no training, same fused evaluation
     again = tmp_path / "again"
     res2 = _run(again, f"pipeline.localizer_checkpoint={m['localizer_checkpoint']}",

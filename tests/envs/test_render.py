@@ -7,7 +7,13 @@ from PIL import Image
 
 from tests.envs.conftest import make
 from uwmarl.envs import HeuristicTracker
-from uwmarl.envs.render import episode_from_rollout, render_episode
+from uwmarl.envs.render import (
+    episode_figure,
+    episode_from_rollout,
+    load_episode,
+    render_episode,
+    save_episode,
+)
 
 
 class FakeWriter:
@@ -52,3 +58,15 @@ def test_tensorboard_summary_writer(tmp_path):
         render_episode(td, env.scene(), writer=w)
     assert any(p.name.startswith("events.out") for p in tmp_path.iterdir())
     assert torch.is_tensor(td["next", "info", "lambda2"])
+
+
+def test_saved_episode_redraws_the_same_figure(tmp_path):
+    env = make(num_envs=1, max_steps=12)
+    td = env.rollout(12, HeuristicTracker(env))
+    ep = episode_from_rollout(td)
+    save_episode(tmp_path / "ep.npz", ep, env.scene(), dt_s=0.2, title="t")
+    ep2, scene, meta = load_episode(tmp_path / "ep.npz")
+    assert meta == {"dt_s": 0.2, "title": "t"} and scene == env.scene()
+    assert set(ep2) == set(ep) and all((ep2[k] == ep[k]).all() for k in ep)
+    assert episode_figure(scene, ep2).axes[0].get_title() == episode_figure(
+        env.scene(), ep).axes[0].get_title()

@@ -125,6 +125,10 @@ def test_suite_cli_checkpoint_and_errors(tmp_path, monkeypatch, capsys):
     assert flat["policy"] == "masac" and flat["table1/episodes"] == 2
     assert "| table1 | masac | 2 |" in (out / "suite.md").read_text()
     assert (out / "trajectory_layouts.png").is_file()
+    from uwmarl.envs.render import load_episode
+
+    episode, scene, _ = load_episode(out / "trajectory_layouts.npz")  # redrawable by make figures
+    assert episode["pose"].shape[1:] == (2, 3) and scene["n_agents"] == 2
     # one checkpoint per training seed: every seed's rows, then the mean +- CI over seeds
     seeds = tmp_path / "seeds"
     code, _, err = _run(monkeypatch, capsys, main, "suite=quick", f"checkpoints=[{ckpt},{ckpt}]",

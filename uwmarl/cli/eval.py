@@ -16,7 +16,8 @@ Writes ``metrics.json`` (flat means over all episodes, see :mod:`uwmarl.rl.metri
 With ``suite=<name>`` (``conf/suite/``) it runs the suite's scenarios on the ``env`` base config
 (default ``env=paper``, Table I) instead, see :mod:`uwmarl.rl.suite`, and writes ``suite.md`` (the
 table), ``suite.json`` (flat, ``<scenario>/<metric>`` and ``<scenario>/<metric>_ci95``),
-``suite_rows.json`` and ``trajectory_<scenario>.png``. ``checkpoints=[A,B,C]`` (one checkpoint per
+``suite_rows.json`` and ``trajectory_<scenario>.png`` (its episode in ``trajectory_<scenario>.npz``,
+:func:`uwmarl.envs.render.load_episode`). ``checkpoints=[A,B,C]`` (one checkpoint per
 training seed) runs the suite for each and adds, per scenario, the mean and 95 % CI over seeds.
 """
 
@@ -70,7 +71,7 @@ def _nan_free(d: dict) -> dict:
 
 def suite_task(cfg: DictConfig, env_cfg) -> None:
     """``suite=<name>``: every scenario of the suite; writes suite.md, suite.json, figures."""
-    from uwmarl.envs.render import render_episode
+    from uwmarl.envs.render import episode_from_rollout, render_episode, save_episode
 
     s = to_object(cfg.suite)
     out = run_dir()
@@ -99,6 +100,7 @@ def suite_task(cfg: DictConfig, env_cfg) -> None:
     atomic_write_text(out / "suite.md", markdown_table(rows))
     for name, (td, scene) in rollouts.items():
         render_episode(td, scene, png=out / f"trajectory_{name}.png")
+        save_episode(out / f"trajectory_{name}.npz", episode_from_rollout(td), scene)
     print(markdown_table(rows), end="")
 
 

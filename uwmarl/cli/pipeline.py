@@ -14,8 +14,8 @@
 Writes into the run folder: ``policy/`` (a full ``uwmarl-train`` run folder: ``run.json``,
 ``tb/``, ``history.json``, ``checkpoint.pt``), ``localizer/``, ``suite.md`` (the table),
 ``metrics.json`` (flat: ``localizer/...``, ``<variant>/<scenario>/<metric>`` for the variants
-``fused``, ``truth``, ``heuristic_fused``, ``heuristic_truth``) and ``trajectory.png`` (the fused
-Table I episode, as Fig 8).
+``fused``, ``truth``, ``heuristic_fused``, ``heuristic_truth``), ``trajectory.png`` (the fused
+Table I episode, as Fig 8; the episode itself in ``trajectory.npz``) and ``trajectory.gif``.
 
     uwmarl-pipeline                                  # ~30-45 min on 2 CPU cores
     uwmarl-pipeline profile=quick                    # smoke run, ~1 min
@@ -175,12 +175,13 @@ def task(cfg: DictConfig) -> None:
     table = markdown_table(tables)
     atomic_write_text(out / "suite.md", table)
     if fig is not None:
-        from uwmarl.envs.render import episode_from_rollout, fig8_figure, png_bytes
+        from uwmarl.envs.render import episode_from_rollout, fig8_figure, png_bytes, save_episode
 
         episode = episode_from_rollout(fig[0])
-        figure = fig8_figure(fig[1], episode, dt_s=fused_cfg.auv.dt_s,
-                             title=f"Fig 8: {pol.label} with the trained localizer (Table I)")
+        title = f"Fig 8: {pol.label} with the trained localizer (Table I)"
+        figure = fig8_figure(fig[1], episode, dt_s=fused_cfg.auv.dt_s, title=title)
         atomic_write_bytes(out / "trajectory.png", png_bytes(figure))
+        save_episode(out / "trajectory.npz", episode, fig[1], dt_s=fused_cfg.auv.dt_s, title=title)
         render_episode(fig[0], fig[1], gif=out / "trajectory.gif", every=10)
     print(table, end="")
 

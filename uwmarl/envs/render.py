@@ -5,17 +5,21 @@
   its capture distance, the broadcast estimate, and the trajectories so far.
 * :func:`episode_from_rollout` pulls one env's trajectory out of a rollout tensordict.
 * :func:`render_episode` writes an episode as a PNG (last frame), a GIF (every ``every`` steps)
-  and/or a TensorBoard figure (``writer.add_figure``).
+  and/or a TensorBoard figure (``writer.add_figure``, e.g. a
+  ``torch.utils.tensorboard.SummaryWriter``).
+* :func:`save_episode` / :func:`load_episode` keep an episode and its scene as ``.npz`` so that
+  its figures can be redrawn without running it again (``make figures``).
 
 Typical use::
 
     rollout = env.rollout(300, policy)
-    render_episode(rollout, env.scene(), png="episode.png", gif="episode.gif", writer=tb_writer)
+    render_episode(rollout, env.scene(), png="episode.png", gif="episode.gif")
 """
 
 from __future__ import annotations
 
 import io
+import json
 import math
 from pathlib import Path
 
@@ -51,6 +55,25 @@ def episode_from_rollout(rollout, env_index: int = 0) -> dict[str, np.ndarray]:
         "lambda2": both(("info", "lambda2"))[..., 0],
     }
     return {k: v[: end + 1] for k, v in out.items()}
+
+
+def save_episode(path: str | Path, episode: dict[str, np.ndarray], scene: dict, **meta) -> None:
+    """Write one episode (:func:`episode_from_rollout`), its ``scene`` and JSON-able ``meta``
+    (e.g. ``dt_s``, ``title``) atomically as ``.npz`` (no pickles)."""
+    from uwmarl.utils import atomic_write_bytes
+
+    arrays = {f"episode_{k}": np.asarray(v) for k, v in episode.items()}
+    buf = io.BytesIO()
+    np.savez_compressed(buf, **arrays, scene=np.array(json.dumps(scene)),
+                        meta=np.array(json.dumps(meta)))  # fmt: skip
+    atomic_write_bytes(path, buf.getvalue())
+
+
+def load_episode(path: str | Path) -> tuple[dict[str, np.ndarray], dict, dict]:
+    """(episode, scene, meta) written by :func:`save_episode`."""
+    with np.load(path, allow_pickle=False) as z:
+        episode = {k[len("episode_"):]: z[k] for k in z.files if k.startswith("episode_")}
+        return episode, json.loads(str(z["scene"])), json.loads(str(z["meta"]))
 
 
 def draw_site(ax, scene: dict, episode: dict[str, np.ndarray], t: int | None = None) -> None:
