@@ -6,7 +6,7 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.uwmarl-installed
 TORCH  := torch==2.13.0
 
-.PHONY: install run test test-slow lint bench clean
+.PHONY: install run test test-slow lint bench figures clean
 
 install: $(STAMP)
 
@@ -37,6 +37,22 @@ bench: $(STAMP)
 	$(PY) benchmarks/bench_env.py --localizer
 	$(PY) benchmarks/bench_localizer.py --threads 1
 	$(PY) benchmarks/bench_train.py
+
+# README's figures, drawn again from run folders into docs/figures/ (uwmarl/cli/figures.py). Each
+# input is a run folder or a folder of them (its newest run is used); a missing one is skipped,
+# e.g. `make figures TRAIN_RUNS=outputs/multirun/train/<time> SUITE_RUN=outputs/eval/<time>`.
+FIG_OUT       ?= docs/figures
+PIPELINE_RUN  ?= outputs/pipeline
+TRAIN_RUNS    ?= outputs/multirun/train
+SUITE_RUN     ?= outputs/eval
+HEURISTIC_RUN ?= outputs/eval
+LOC_RUNS      ?= outputs/multirun/localize
+FIELD_RUN     ?= outputs/field
+
+figures: $(STAMP)
+	$(PY) -m uwmarl.cli.figures "FIG_OUT=$(FIG_OUT)" "PIPELINE_RUN=$(PIPELINE_RUN)" \
+	    "TRAIN_RUNS=$(TRAIN_RUNS)" "SUITE_RUN=$(SUITE_RUN)" "HEURISTIC_RUN=$(HEURISTIC_RUN)" \
+	    "LOC_RUNS=$(LOC_RUNS)" "FIELD_RUN=$(FIELD_RUN)"
 
 clean:
 	rm -rf $(VENV) .pytest_cache .ruff_cache

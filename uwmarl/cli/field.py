@@ -55,7 +55,10 @@ def field_profile(phys, data, n_sources: int) -> dict:
     return dict(xs=xs.numpy(), rec=rec.numpy(), field=e.numpy(), t_fast=t_fast, check=check)
 
 
-def _plot(res: dict) -> bytes:
+def profile_png(res: dict) -> bytes:
+    """``field_profile.png``: |Ex|, |Ey|, |Ez| against the target's x at the first, middle and last
+    sensor, from ``xs`` (S,), ``rec`` (R, 3) and ``field`` (S, R, 3) (also ``field.npz``'s
+    ``target_x_m``, ``sensors_m``, ``field_v_per_m``)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -86,7 +89,7 @@ def task(cfg: DictConfig) -> None:
     np.savez_compressed(buf, target_x_m=res["xs"], sensors_m=res["rec"], field_v_per_m=res["field"])
     atomic_write_bytes(out / "field.npz", buf.getvalue())
     if fcfg.plot:
-        atomic_write_bytes(out / "field_profile.png", _plot(res))
+        atomic_write_bytes(out / "field_profile.png", profile_png(res))
     metrics = {
         "n_sources": int(len(res["xs"])),
         "n_sensors": int(res["rec"].shape[0]),
