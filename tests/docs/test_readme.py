@@ -439,7 +439,8 @@ def _run(cmd: Command, cwd: Path, monkeypatch, capsys) -> None:
     out = capsys.readouterr()
     assert code == 0, f"{cmd}: exit {code}\n{out.err[-3000:]}"
     last = Path(out.out.strip().splitlines()[-1])  # the run folder is the last line printed
-    assert last.is_dir() and last.is_relative_to(cwd / "outputs"), f"{cmd}: printed {last}"
+    assert last.is_dir() and last.resolve().is_relative_to((cwd / "outputs").resolve()), (
+        f"{cmd}: printed {last}")
 
 
 def _run_rows(action: str, cwd: Path, monkeypatch, capsys) -> list[str]:
