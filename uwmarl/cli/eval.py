@@ -16,7 +16,8 @@ Writes ``metrics.json`` (flat means over all episodes, see :mod:`uwmarl.rl.metri
 With ``suite=<name>`` (``conf/suite/``) it runs the suite's scenarios on the ``env`` base config
 (default ``env=paper``, Table I) instead, see :mod:`uwmarl.rl.suite`, and writes ``suite.md`` (the
 table), ``suite.json`` (flat, ``<scenario>/<metric>`` and ``<scenario>/<metric>_ci95``),
-``suite_rows.json`` and ``trajectory_<scenario>.png``. ``checkpoints=[A,B,C]`` (one checkpoint per
+``suite_rows.json`` and ``trajectory_<scenario>.png`` (its episode in ``trajectory_<scenario>.npz``,
+:func:`uwmarl.envs.render.load_episode`). ``checkpoints=[A,B,C]`` (one checkpoint per
 training seed) runs the suite for each and adds, per scenario, the mean and 95 % CI over seeds.
 """
 

@@ -14,8 +14,8 @@
 Writes into the run folder: ``policy/`` (a full ``uwmarl-train`` run folder: ``run.json``,
 ``tb/``, ``history.json``, ``checkpoint.pt``), ``localizer/``, ``suite.md`` (the table),
 ``metrics.json`` (flat: ``localizer/...``, ``<variant>/<scenario>/<metric>`` for the variants
-``fused``, ``truth``, ``heuristic_fused``, ``heuristic_truth``) and ``trajectory.png`` (the fused
-Table I episode, as Fig 8).
+``fused``, ``truth``, ``heuristic_fused``, ``heuristic_truth``), ``trajectory.png`` (the fused
+Table I episode, as Fig 8; the episode itself in ``trajectory.npz``) and ``trajectory.gif``.
 
     uwmarl-pipeline                                  # ~30-45 min on 2 CPU cores
     uwmarl-pipeline profile=quick                    # smoke run, ~1 min

@@ -86,7 +86,8 @@ def run_fusion(*, pipe, suite, loc, data, physics, algorithm, env, train, evalua
 
     Writes ``localizer/``, ``policy/``, ``suite.md``, ``metrics.json`` (``localizer/...`` and
     ``<variant>/<scenario>/<metric>`` for the :data:`VARIANTS`), and the fused Table I episode as
-    Fig 8 (``trajectory.png``, with the estimate error over time) and ``trajectory.gif``.
+    Fig 8 (``trajectory.png``, with the estimate error over time; the episode in
+    ``trajectory.npz``) and ``trajectory.gif``.
     """
     from uwmarl.rl.suite import (
         checkpoint_policy_under_test,
@@ -137,10 +138,18 @@ def run_fusion(*, pipe, suite, loc, data, physics, algorithm, env, train, evalua
 def write_fig8(rollout_scene, out: Path, *, label: str, dt_s: float) -> None:
     """Fig 8 (``trajectory.png``: paths, estimates, estimate error over time) and an episode GIF
     of the fused Table I episode ``(rollout, scene)``."""
-    from uwmarl.envs.render import episode_from_rollout, fig8_figure, png_bytes, render_episode
+    from uwmarl.envs.render import (
+        episode_from_rollout,
+        fig8_figure,
+        png_bytes,
+        render_episode,
+        save_episode,
+    )
 
     td, scene = rollout_scene
-    figure = fig8_figure(scene, episode_from_rollout(td), dt_s=dt_s,
-                         title=f"Fig 8: {label} with the trained localizer (Table I)")
-    atomic_write_bytes(out / "trajectory.png", png_bytes(figure))
+    episode = episode_from_rollout(td)
+    title = f"Fig 8: {label} with the trained localizer (Table I)"
+    atomic_write_bytes(out / "trajectory.png",
+                       png_bytes(fig8_figure(scene, episode, dt_s=dt_s, title=title)))
+    save_episode(out / "trajectory.npz", episode, scene, dt_s=dt_s, title=title)
     render_episode(td, scene, gif=out / "trajectory.gif", every=10)

@@ -360,8 +360,8 @@ def suite_report(policy: PolicyUnderTest, env_cfg: EnvConfig, s: SuiteConfig, ou
                  log=print) -> str:
     """Every scenario of the suite for one policy, written into the folder ``out``: ``suite.md``
     (the table, also returned), ``suite.json`` (flat), ``suite_rows.json``,
-    ``trajectory_<scenario>.png``."""
-    from uwmarl.envs.render import render_episode
+    ``trajectory_<scenario>.png`` and its episode ``trajectory_<scenario>.npz``."""
+    from uwmarl.envs.render import episode_from_rollout, render_episode, save_episode
     from uwmarl.utils.io import atomic_write_json, atomic_write_text
 
     rows, flat, rollouts = run_suite(policy, env_cfg, s, log=log)
@@ -373,6 +373,7 @@ def suite_report(policy: PolicyUnderTest, env_cfg: EnvConfig, s: SuiteConfig, ou
     atomic_write_text(out / "suite.md", table)
     for name, (td, scene) in rollouts.items():
         render_episode(td, scene, png=out / f"trajectory_{name}.png")
+        save_episode(out / f"trajectory_{name}.npz", episode_from_rollout(td), scene)
     return table
 
 
