@@ -9,30 +9,19 @@ network's input image would mean nothing (one-line ``ConfigError``).
 
 from __future__ import annotations
 
-from dataclasses import fields
-
 import torch
 
-from uwmarl.localization.dataset import DatasetSpec
+from uwmarl.localization.checkpoint import (
+    PHYSICS_KEYS,
+    physics_mismatch,
+    read_localizer,
+    spec_from_checkpoint,
+)
 from uwmarl.localization.evaluate import position_estimates
-from uwmarl.localization.experiment import CHECKPOINT_KIND, PHYSICS_KEYS, physics_mismatch
 from uwmarl.localization.features import make_features
-from uwmarl.localization.models import build_model
 from uwmarl.utils.errors import ConfigError
-from uwmarl.utils.io import load_artifact
 
 ESTIMATES = ("mean", "centre")
-
-
-def spec_from_checkpoint(ckpt: dict) -> DatasetSpec:
-    """The :class:`DatasetSpec` a checkpoint was trained on (its recorded parameters)."""
-    params = ckpt["spec"]
-    kw = {}
-    for f in fields(DatasetSpec):
-        if f.name in params:
-            v = params[f.name]
-            kw[f.name] = tuple(v) if isinstance(v, list) else v
-    return DatasetSpec(**kw)
 
 
 class TrainedLocalizer:
@@ -48,7 +37,7 @@ class TrainedLocalizer:
                  estimate: str = "mean", physics=None):
         if estimate not in ESTIMATES:
             raise ConfigError(f"localizer estimate must be one of {ESTIMATES}, got '{estimate}'")
-        ckpt = load_artifact(path, CHECKPOINT_KIND)
+        ckpt, self.model = read_localizer(path)
         self.spec = spec_from_checkpoint(ckpt)
         self.grid = self.spec.grid()
         self.representation = ckpt["representation"]
@@ -70,12 +59,6 @@ class TrainedLocalizer:
                 key, theirs, mine = bad
                 raise ConfigError(f"checkpoint {path} was trained with physics.{key}={theirs}; "
                                   f"env.source.localizer.physics.{key}={mine}")  # fmt: skip
-        self.model = build_model(
-            ckpt["model"], input_shape=tuple(ckpt["input_shape"]), n_classes=self.grid.n_classes,
-            grid_shape=(self.grid.ny, self.grid.nx), **ckpt["kwargs"],
-        )
-        self.model.load_state_dict(ckpt["state_dict"])
-        self.model.eval()
         self.estimate = estimate
         self.name = ckpt["model"]
 

@@ -8,7 +8,6 @@ the flat metrics that the entry point writes to ``metrics.json``.
 
 from __future__ import annotations
 
-import json
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -16,6 +15,7 @@ from pathlib import Path
 import torch
 from torch import nn
 
+from uwmarl.localization.checkpoint import checkpoint_meta, physics_mismatch, read_localizer
 from uwmarl.localization.dataset import (
     DatasetSpec,
     check_noise,
@@ -37,9 +37,7 @@ from uwmarl.localization.models import build_model
 from uwmarl.localization.train import RECIPE_KEYS, train
 from uwmarl.physics import data_vector
 from uwmarl.utils.errors import ConfigError
-from uwmarl.utils.io import load_artifact, load_verified, stamp
-
-CHECKPOINT_KIND = "uwmarl.localizer-checkpoint"
+from uwmarl.utils.io import load_verified
 
 
 @dataclass(frozen=True)
@@ -111,15 +109,10 @@ class DataPlan:
 
 
 def _meta(plan: DataPlan, name: str, kwargs: dict) -> dict:
-    """What a checkpoint must record to be rebuilt and checked against new data."""
-    return stamp({
-        "model": name,
-        "kwargs": kwargs,
-        "input_shape": list(plan.input_shape),
-        "representation": plan.representation,
-        "grid": plan.spec.grid().as_dict(),
-        "spec": plan.spec.cache_params("train", plan.n_train, plan.seed),
-    }, CHECKPOINT_KIND)
+    """The checkpoint record of a model trained on ``plan`` (:mod:`.checkpoint`)."""
+    return checkpoint_meta(name=name, kwargs=kwargs, input_shape=plan.input_shape,
+                           representation=plan.representation, spec=plan.spec,
+                           spec_params=plan.spec.cache_params("train", plan.n_train, plan.seed))
 
 
 def train_run(
@@ -204,20 +197,6 @@ def train_from_config(loc, plan: DataPlan, *, seed: int, out_dir: Path,
     )  # fmt: skip
 
 
-PHYSICS_KEYS = ("freq_hz", "depth_m", "conductivity_s_per_m", "source_depth_m", "moment_am",
-                "heading_rad")  # fmt: skip
-
-
-def physics_mismatch(trained: dict, physics: dict) -> tuple[str, object, object] | None:
-    """The first ``physics.*`` key whose value differs between a checkpoint's recorded spec and
-    ``physics`` (a mapping with the same keys), as (key, trained, given); ``None`` if all match."""
-    for key in PHYSICS_KEYS:
-        a, b = trained.get(key), physics.get(key)
-        if a is not None and json.dumps(a) != json.dumps(b):
-            return key, a, b
-    return None
-
-
 def check_physics(path, trained: dict, plan: DataPlan) -> None:
     """ConfigError naming the first ``physics.*`` value in which the data differ from what the
     checkpoint was trained on (a localizer is only valid for its own earth model)."""
@@ -238,7 +217,7 @@ def load_localizer(path: str | None, plan: DataPlan, *, name: str | None,
     """
     if not path:
         raise ConfigError("mode=eval needs checkpoint=PATH (a run's checkpoints/best.pt)")
-    ckpt = load_artifact(path, CHECKPOINT_KIND)
+    ckpt, model = read_localizer(path)
     if name is not None and ckpt["model"] != name:
         raise ConfigError(
             f"checkpoint {path} holds a '{ckpt['model']}' model, localizer is '{name}'"
@@ -255,11 +234,6 @@ def load_localizer(path: str | None, plan: DataPlan, *, name: str | None,
             f"checkpoint {path} was trained on label grid {ckpt['grid']}, the data config gives "
             f"{plan.spec.grid().as_dict()} (data.site_m / data.cell_m)"
         )
-    grid = plan.spec.grid()
-    model = build_model(ckpt["model"], input_shape=tuple(ckpt["input_shape"]),
-                        n_classes=grid.n_classes, grid_shape=(grid.ny, grid.nx), **ckpt["kwargs"])
-    model.load_state_dict(ckpt["state_dict"])
-    model.eval()
     model.checkpoint_name = ckpt["model"]  # for the metrics
     return model
 
