@@ -70,3 +70,42 @@ def test_noise_std_matches_add_noise(make_spec):
     model = noise_std(d0[:1], eta=0.2, floor_v_per_m=1e-9)[0]
     big = d0[0].abs() > 1e-3 * d0[0].abs().max()
     torch.testing.assert_close(emp[big], model[big], rtol=0.03, atol=0)
+
+
+def test_refinement_from_a_cell_sized_error_converges_on_noise_free_data(make_spec):
+    """One start per sample, a few LM steps: from ~10-20 m off (a cell-sized network error) back
+    onto the true position; the better of two starts wins."""
+    from uwmarl.localization.inversion import refine
+
+    spec = make_spec()
+    table = _table(spec)
+    true = torch.tensor([[37.0, -81.5], [-160.0, 140.0], [120.0, 10.0], [-5.0, -190.0]],
+                        dtype=torch.float64)
+    d = data_vector(table(true))
+    w = weights(d, rel_err=0.1, floor_v_per_m=0.0)
+    off = torch.tensor([[12.0, -9.0], [-15.0, 6.0], [8.0, 14.0], [-11.0, -13.0]],
+                       dtype=torch.float64)
+    xy, phi = refine(table, d, w, true + off, site_m=spec.site_m, iters=10)
+    assert (xy - true).norm(dim=-1).max() < 1e-3 and phi.max() < 1e-8
+    far = true + torch.tensor([[150.0, 150.0]], dtype=torch.float64)  # a useless second start
+    xy2, _ = refine(table, d, w, torch.stack([far, true + off], 1), site_m=spec.site_m, iters=10)
+    assert (xy2 - true).norm(dim=-1).max() < 1e-3
+
+
+def test_refinement_error_is_near_the_bound_with_noise(make_spec):
+    """With eq 16 noise, refined estimates from a cell-sized start reach the CRLB (within the
+    statistical spread of 60 samples): an efficient estimator from one start."""
+    from uwmarl.localization.inversion import refine
+
+    spec = make_spec()
+    table = _table(spec)
+    g = torch.Generator().manual_seed(1)
+    true = (torch.rand(60, 2, generator=g, dtype=torch.float64) - 0.5) * 360
+    start = true + (torch.rand(60, 2, generator=g, dtype=torch.float64) - 0.5) * 20
+    d = data_vector(add_noise(table(true), 0.1, generator=g))
+    xy, _ = refine(table, d, weights(d, rel_err=0.1, floor_v_per_m=0.0), start,
+                   site_m=spec.site_m, iters=6)
+    rmse = (xy - true).norm(dim=-1).square().mean().sqrt()
+    bound = crlb_rmse(table, true, eta=0.1, floor_v_per_m=0.0).square().mean().sqrt()
+    start_rmse = (start - true).norm(dim=-1).square().mean().sqrt()
+    assert rmse < 1.5 * bound < start_rmse

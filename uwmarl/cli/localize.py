@@ -27,7 +27,8 @@ def _eval(loc, plan, seed: int) -> dict:
 
     return eval_run(plan, checkpoint=loc.checkpoint, name=loc.name,
                     eval_batch_size=loc.eval_batch_size, n_inversion=loc.n_inversion,
-                    n_crlb=loc.n_crlb, allow_physics_mismatch=loc.allow_physics_mismatch)
+                    n_crlb=loc.n_crlb, n_refine=loc.n_refine, refine_iters=loc.refine_iters,
+                    allow_physics_mismatch=loc.allow_physics_mismatch)
 
 
 MODES = {"train": _train, "eval": _eval}

@@ -58,6 +58,12 @@ class LocalizerConfig:
     """Test samples also located by gradient inversion (eqs 15, 17); 0 = skip it."""
     n_crlb: int = 1000
     """Test positions at which the Cramer-Rao bound is evaluated; 0 = skip it."""
+    n_refine: int = 1000
+    """Test samples whose network estimate is refined by Levenberg-Marquardt on eq 15 (beyond the
+    paper: ``refined/...`` metrics, :func:`uwmarl.localization.inversion.refine`); 0 = skip."""
+    refine_iters: int = 4
+    """Levenberg-Marquardt steps of the refinement (starts: the softmax-mean position and the most
+    probable cell's centre; the lower misfit wins)."""
     num_threads: int = 0
     """CPU threads for torch (0 = torch's default). 1 is fastest when other jobs share the cores:
     intra-op threads that wait on each other for a busy core slow training down many times."""
@@ -75,7 +81,8 @@ class LocalizerConfig:
         "channels": "[1,)", "kernels": "[1,)", "hidden": "[1,)", "rnn_hidden": "[1,)",
         "rnn_layers": "[1,)", "epochs": "[1,)", "batch_size": "[1,)", "lr": "(0,)",
         "adam_eps": "(0,)", "weight_decay": "[0,)", "eval_batch_size": "[1,)",
-        "n_inversion": "[0,)", "n_crlb": "[0,)", "num_threads": "[0,)"}  # fmt: skip
+        "n_inversion": "[0,)", "n_crlb": "[0,)", "n_refine": "[0,)", "refine_iters": "[1,)",
+        "num_threads": "[0,)"}  # fmt: skip
 
 
 register("localizer", LocalizerConfig)

@@ -32,7 +32,7 @@ from uwmarl.localization.evaluate import (
     predict_logits,
 )
 from uwmarl.localization.features import make_features, n_channels
-from uwmarl.localization.inversion import crlb_rmse, invert, weights
+from uwmarl.localization.inversion import crlb_rmse, invert, refine, weights
 from uwmarl.localization.models import build_model
 from uwmarl.localization.train import RECIPE_KEYS, train
 from uwmarl.physics import data_vector
@@ -122,6 +122,8 @@ def train_run(
     model_kwargs: dict,
     eval_batch_size: int,
     n_inversion: int,
+    n_refine: int = 0,
+    refine_iters: int = 8,
     n_crlb: int,
     seed: int,
     out_dir: Path,
@@ -179,7 +181,8 @@ def train_run(
         "model/parameters": sum(p.numel() for p in model.parameters()),
     }
     metrics |= evaluate_model(model, plan, clean["test"], eval_batch_size=eval_batch_size,
-                              n_inversion=n_inversion, n_crlb=n_crlb)
+                              n_inversion=n_inversion, n_crlb=n_crlb,
+                          n_refine=n_refine, refine_iters=refine_iters)
     return metrics
 
 
@@ -192,6 +195,7 @@ def train_from_config(loc, plan: DataPlan, *, seed: int, out_dir: Path,
     return train_run(
         plan, name=loc.name, model_kwargs=model_kwargs(loc.name, loc),
         eval_batch_size=loc.eval_batch_size, n_inversion=loc.n_inversion, n_crlb=loc.n_crlb,
+        n_refine=loc.n_refine, refine_iters=loc.refine_iters,
         seed=seed, out_dir=out_dir, progress=progress,
         **{key: getattr(loc, key) for key in RECIPE_KEYS},
     )  # fmt: skip
@@ -245,6 +249,8 @@ def eval_run(
     name: str | None,
     eval_batch_size: int,
     n_inversion: int,
+    n_refine: int = 0,
+    refine_iters: int = 8,
     n_crlb: int,
     progress: bool = True,
     allow_physics_mismatch: bool = False,
@@ -255,7 +261,8 @@ def eval_run(
     test = plan.split("test", progress=progress)
     out = {"localizer": model.checkpoint_name, "checkpoint": str(checkpoint)}
     out |= evaluate_model(model, plan, test, eval_batch_size=eval_batch_size,
-                          n_inversion=n_inversion, n_crlb=n_crlb)
+                          n_inversion=n_inversion, n_crlb=n_crlb,
+                          n_refine=n_refine, refine_iters=refine_iters)
     return out
 
 
@@ -275,10 +282,13 @@ def evaluate_model(
     *,
     eval_batch_size: int,
     n_inversion: int,
+    n_refine: int = 0,
+    refine_iters: int = 8,
     n_crlb: int,
 ) -> dict[str, float]:
-    """Test metrics of ``model``; with ``n_crlb`` / ``n_inversion`` > 0 also the CRLB and the
-    gradient inversion on the first that many test samples, and RMSE / CRLB ratios."""
+    """Test metrics of ``model``; with ``n_crlb`` / ``n_inversion`` / ``n_refine`` > 0 also the
+    CRLB, the multi-start gradient inversion and the refinement of the network's estimate
+    (``refine_iters`` LM steps) on the first that many test samples, and RMSE / CRLB ratios."""
     grid = plan.spec.grid()
     noisy = plan.noisy(test, "test")
     x = plan.inputs(noisy)
@@ -290,7 +300,7 @@ def evaluate_model(
     out["time/throughput_b1024_per_s"] = 1024 / latency(model, x, batch_size=1024, repeats=5)
     out["time/test_predict_s"] = pred_s
     centre, mean = position_estimates(logits, grid)
-    table = nominal_table(plan) if (n_crlb > 0 or n_inversion > 0) else None
+    table = nominal_table(plan) if (n_crlb > 0 or n_inversion > 0 or n_refine > 0) else None
 
     def bound(idx: slice) -> torch.Tensor:
         m, h = test["moment"][idx], test["heading"][idx]
@@ -328,4 +338,27 @@ def evaluate_model(
         out["time/speedup_vs_inversion"] = (
             out["inversion/time_per_sample_s"] * out["time/throughput_b1024_per_s"]
         )
+    if n_refine > 0:
+        idx = slice(0, min(n_refine, len(test["label"])))
+        m, h = test["moment"][idx, None], test["heading"][idx, None]
+        d = data_vector(noisy[idx])
+        w = weights(d, rel_err=max(plan.noise_eta, 1e-3), floor_v_per_m=plan.noise_floor_v_per_m)
+        t0 = time.perf_counter()
+        starts = torch.stack([mean[idx], centre[idx]], 1)  # (n, 2 starts, 2)
+        xy_ref, _ = refine(lambda p: table(p, moment=m, heading=h), d, w, starts,
+                           site_m=plan.spec.site_m, iters=refine_iters)  # fmt: skip
+        ref_s = time.perf_counter() - t0
+        err = (xy_ref - test["xy"][idx]).norm(dim=-1)
+        out["refined/accuracy"] = float((grid.index(xy_ref) == test["label"][idx]).double().mean())
+        out["refined/cnn_accuracy"] = float(
+            (logits[idx].argmax(-1) == test["label"][idx]).double().mean())
+        out |= error_stats(err, "refined/err")
+        out["refined/n"] = idx.stop
+        out["refined/time_per_sample_s"] = ref_s / idx.stop
+        crlb_ref = rms(bound(idx))
+        out["refined/crlb_rmse_m"] = crlb_ref
+        out["refined/crlb_ratio"] = rms(err) / crlb_ref
+        if n_inversion > 0:  # both batched, per sample
+            out["time/refine_speedup_vs_inversion"] = (
+                out["inversion/time_per_sample_s"] / out["refined/time_per_sample_s"])
     return out

@@ -119,10 +119,6 @@ def invert(
     starts = torch.stack(torch.meshgrid(gx, gy, indexing="ij"), dim=-1).reshape(-1, 2)
     b = d_obs.shape[0]
 
-    def phi(xy: torch.Tensor) -> torch.Tensor:  # xy (B, S, 2) -> (B, S)
-        r = w[:, None] * (d_obs[:, None] - data_vector(forward(xy)))
-        return r.square().sum(-1)
-
     def log_amp(v: torch.Tensor) -> torch.Tensor:  # (..., D) real data -> (..., D/2) ln|E_c|
         half = v.shape[-1] // 2
         amp = torch.hypot(v[..., :half], v[..., half:])
@@ -142,6 +138,24 @@ def invert(
         )
         best = scores.topk(min(n_starts, starts.shape[0]), dim=-1, largest=False).indices
     xy = starts[best]  # (B, k, 2)
+    xy, cur = levenberg_marquardt(forward, d_obs, w, xy, iters=iters, lo=lo, hi=hi)
+    pick = cur.argmin(dim=-1)
+    ar = torch.arange(b)
+    return xy[ar, pick], cur[ar, pick]
+
+
+def levenberg_marquardt(forward: Forward, d_obs: torch.Tensor, w: torch.Tensor, xy: torch.Tensor,
+                        *, iters: int, lo: torch.Tensor,
+                        hi: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """``iters`` damped Gauss-Newton steps on eq 15 from the starts ``xy`` ``(B, k, 2)``, all in
+    one batch; a step is kept only if it lowers ``phi`` (the damping then shrinks, else grows),
+    and positions stay in the box ``[lo, hi]``. Returns the final ``(B, k, 2)`` and ``phi``
+    ``(B, k)``."""
+
+    def phi(p: torch.Tensor) -> torch.Tensor:  # (B, S, 2) -> (B, S)
+        r = w[:, None] * (d_obs[:, None] - data_vector(forward(p)))
+        return r.square().sum(-1)
+
     cur = phi(xy).detach()
     lam = torch.full(cur.shape, 1e-3, dtype=torch.float64)
     for _ in range(iters):
@@ -159,8 +173,26 @@ def invert(
         xy = torch.where(ok[..., None], trial, xy).detach()
         cur = torch.where(ok, new, cur)
         lam = torch.where(ok, lam / 3.0, lam * 4.0).clamp(1e-9, 1e9)
+    return xy, cur
+
+
+def refine(forward: Forward, d_obs: torch.Tensor, w: torch.Tensor, xy0: torch.Tensor, *,
+           site_m: tuple[float, float, float, float],
+           iters: int = 8) -> tuple[torch.Tensor, torch.Tensor]:
+    """Physics refinement of a learned estimate: ``iters`` Levenberg-Marquardt steps on eq 15
+    (eq 17 weights ``w``) from the network's estimate, batched. ``xy0``: one start ``(B, 2)``
+    or a few ``(B, k, 2)`` (e.g. the softmax-mean position and the most probable cell's centre;
+    the one with the lowest final misfit wins); ``forward`` maps ``(B, k, 2)`` ->
+    ``(B, k, R, 3)``. Assumes the nuisances bound into ``forward`` (moment, heading, earth model)
+    are known. Returns the refined ``(B, 2)`` m and its misfit ``(B,)``."""
+    x0, x1, y0, y1 = site_m
+    lo = torch.tensor([x0, y0], dtype=torch.float64)
+    hi = torch.tensor([x1, y1], dtype=torch.float64)
+    start = xy0.to(torch.float64)
+    start = torch.maximum(torch.minimum(start if start.ndim == 3 else start[:, None], hi), lo)
+    xy, cur = levenberg_marquardt(forward, d_obs, w, start, iters=iters, lo=lo, hi=hi)
     pick = cur.argmin(dim=-1)
-    ar = torch.arange(b)
+    ar = torch.arange(xy.shape[0])
     return xy[ar, pick], cur[ar, pick]
 
 
