@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 import torch
 
-from tests.rl.conftest import quick, train_kwargs
+from tests.helpers import compose, train_kwargs
 from uwmarl.envs import AUVTrackingEnv
 from uwmarl.rl.evaluate import RandomPolicy, eval_env_config, run_episodes
 from uwmarl.rl.train import train
@@ -16,7 +16,7 @@ def test_short_run_learns_to_reach_the_target(tmp_path):
     """One AUV, open water, a static target 5-15 m away: ~1.5k updates learn to reach and hold it
     (the random policy never gets there)."""
     torch.set_num_threads(1)
-    cfg = quick("algorithm=masac", "algorithm.n_agents=1", "env.random_start=true",
+    cfg = compose("algorithm=masac", "algorithm.n_agents=1", "env.random_start=true",
                 "env.obstacles_m=[]", "env.target.motion=static", "env.max_steps=150",
                 "env.reward.variant=indicator", "env.reward.exploration_scale=200",
                 "algorithm.reward_scale=0.01",

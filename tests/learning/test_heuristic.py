@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 import torch
 
-from tests.envs.conftest import Const, make, train_cfg
+from tests.helpers import Const, make, train_cfg
 from uwmarl.envs import AUVTrackingEnv, HeuristicTracker
 from uwmarl.envs.config import TargetConfig
 

@@ -8,7 +8,7 @@ import json
 import pytest
 import torch
 
-from tests.rl.conftest import quick, train_kwargs
+from tests.helpers import compose, train_kwargs
 from uwmarl.rl.checkpoint import CHECKPOINT, load_checkpoint
 from uwmarl.rl.registry import ALGORITHMS, algorithm_spec, resolve_n_agents
 from uwmarl.rl.train import train
@@ -20,7 +20,7 @@ NAMES = sorted(ALGORITHMS)
 
 @pytest.mark.parametrize("name", NAMES)
 def test_every_algorithm_runs_two_quick_epochs(name, tmp_path):
-    cfg = quick(f"algorithm={name}")
+    cfg = compose(f"algorithm={name}")
     row = train(**train_kwargs(cfg, tmp_path))
     hist = json.loads((tmp_path / "history.json").read_text())
     assert [r["epoch"] for r in hist] == [1, 2]
@@ -53,7 +53,7 @@ def _flat_state(state: dict) -> dict[str, torch.Tensor]:
 
 @pytest.mark.parametrize("name", ["masac", "ppo"])
 def test_resume_k_plus_k_equals_2k(name, tmp_path):
-    cfg = quick(f"algorithm={name}", "train.epochs=2", "train.eval_every=0")
+    cfg = compose(f"algorithm={name}", "train.epochs=2", "train.eval_every=0")
     train(**train_kwargs(cfg, tmp_path / "straight"))
     train(**train_kwargs(cfg, tmp_path / "first", epochs=1))
     train(**train_kwargs(cfg, tmp_path / "second", resume=tmp_path / "first" / CHECKPOINT))
@@ -75,7 +75,7 @@ def test_identical_runs_give_identical_checkpoint_bytes(tmp_path):
     runs serialise to the same bytes, timings aside."""
     import io
 
-    cfg = quick("train.epochs=1", "train.eval_every=0")
+    cfg = compose("train.epochs=1", "train.eval_every=0")
     blobs = []
     for run in ("a", "b"):
         train(**train_kwargs(cfg, tmp_path / run))
@@ -92,7 +92,7 @@ def test_identical_runs_give_identical_checkpoint_bytes(tmp_path):
 def test_non_finite_loss_stops_and_keeps_last_good_checkpoint(tmp_path, monkeypatch):
     from uwmarl.rl import learner
 
-    cfg = quick("train.epochs=3", "train.eval_every=0")
+    cfg = compose("train.epochs=3", "train.eval_every=0")
     real = learner.OffPolicyLearner.losses
 
     def poisoned(self, batch):
@@ -116,39 +116,39 @@ def test_bad_input_is_one_line_naming_the_key(tmp_path):
         resolve_n_agents("sac", 2, 2)
     with pytest.raises(ConfigError, match=r"algorithm.batch_size=512 is larger than "
                                           r"algorithm.buffer_size=100"):  # fmt: skip
-        train(**train_kwargs(quick("algorithm.batch_size=512", "algorithm.buffer_size=100"),
+        train(**train_kwargs(compose("algorithm.batch_size=512", "algorithm.buffer_size=100"),
                              tmp_path))  # fmt: skip
     with pytest.raises(ConfigError, match=r"checkpoint not found: .*missing.pt"):
-        train(**train_kwargs(quick(), tmp_path, resume=tmp_path / "missing.pt"))
-    train(**train_kwargs(quick("train.epochs=1"), tmp_path / "m"))
+        train(**train_kwargs(compose(), tmp_path, resume=tmp_path / "missing.pt"))
+    train(**train_kwargs(compose("train.epochs=1"), tmp_path / "m"))
     with pytest.raises(ConfigError, match=r"trained with algorithm=masac, not sac"):
-        train(**train_kwargs(quick("algorithm=sac"), tmp_path / "s",
+        train(**train_kwargs(compose("algorithm=sac"), tmp_path / "s",
                              resume=tmp_path / "m" / CHECKPOINT))  # fmt: skip
     with pytest.raises(ConfigError, match=r"trained with env.obstacles_m giving 4, this run has 3"):
-        train(**train_kwargs(quick("train.epochs=2",
+        train(**train_kwargs(compose("train.epochs=2",
                                    "env.obstacles_m=[[-20.0,10.0],[-10.0,-15.0],[0.0,10.0]]"),
                              tmp_path / "o", resume=tmp_path / "m" / CHECKPOINT))  # fmt: skip
     with pytest.raises(ConfigError, match=r"does not match this run .*hidden"):
-        train(**train_kwargs(quick("algorithm.hidden=32"), tmp_path / "h",
+        train(**train_kwargs(compose("algorithm.hidden=32"), tmp_path / "h",
                              resume=tmp_path / "m" / CHECKPOINT))  # fmt: skip
     with pytest.raises(ConfigError, match=r"trained with env.action_mode=direct, this run has "
                                           r"residual"):  # fmt: skip
-        train(**train_kwargs(quick("train.epochs=2", "env.action_mode=residual"), tmp_path / "r",
+        train(**train_kwargs(compose("train.epochs=2", "env.action_mode=residual"), tmp_path / "r",
                              resume=tmp_path / "m" / CHECKPOINT))  # fmt: skip
     with pytest.raises(ConfigError, match=r"train.warmup_policy=heuristic with "
                                           r"env.action_mode=residual"):  # fmt: skip
-        train(**train_kwargs(quick("env.action_mode=residual", "train.warmup_policy=heuristic"),
+        train(**train_kwargs(compose("env.action_mode=residual", "train.warmup_policy=heuristic"),
                              tmp_path / "w"))  # fmt: skip
 
 
 def test_heuristic_warmup_runs_and_is_off_policy_only(tmp_path):
-    cfg = quick("train.epochs=1", "train.eval_every=0", "train.warmup_policy=heuristic",
+    cfg = compose("train.epochs=1", "train.eval_every=0", "train.warmup_policy=heuristic",
                 "algorithm.warmup_frames=200")  # fmt: skip
     train(**train_kwargs(cfg, tmp_path))
     state = load_checkpoint(tmp_path / CHECKPOINT)
     assert state["learner"]["counters"]["frames"] == 200
     with pytest.raises(ConfigError, match=r"train.warmup_policy=heuristic needs an off-policy"):
-        train(**train_kwargs(quick("algorithm=ppo", "train.warmup_policy=heuristic"), tmp_path))
+        train(**train_kwargs(compose("algorithm=ppo", "train.warmup_policy=heuristic"), tmp_path))
 
 
 def test_registry_is_complete_on_import():

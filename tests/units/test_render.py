@@ -5,7 +5,7 @@ from __future__ import annotations
 import torch
 from PIL import Image
 
-from tests.envs.conftest import make
+from tests.helpers import make
 from uwmarl.envs import HeuristicTracker
 from uwmarl.envs.render import episode_from_rollout, render_episode
 

@@ -7,7 +7,7 @@ import torch
 from tensordict import TensorDict
 from torchrl.envs.utils import check_env_specs
 
-from tests.envs.conftest import Const, make, train_cfg
+from tests.helpers import Const, make, train_cfg
 from uwmarl.envs import AUVTrackingEnv
 from uwmarl.envs.config import TargetConfig
 

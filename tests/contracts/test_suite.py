@@ -8,7 +8,7 @@ import json
 import numpy as np
 import pytest
 
-from tests.rl.conftest import quick, run_main, train_kwargs
+from tests.helpers import compose, run_main, train_kwargs
 from uwmarl.config import to_object
 from uwmarl.envs.config import EnvConfig
 from uwmarl.rl.checkpoint import CHECKPOINT
@@ -26,8 +26,8 @@ from uwmarl.rl.train import epoch_seed, train
 
 def _training():
     """The training procedure as ``make run`` composes it (env=train) and the suite's base."""
-    cfg = quick("env=train")
-    base = to_object(quick(config="uwmarl_eval").env)
+    cfg = compose("env=train")
+    base = to_object(compose(config="uwmarl_eval").env)
     return cfg, to_object(cfg.env), base
 
 
@@ -116,7 +116,7 @@ _run = run_main
 def test_suite_cli_checkpoint_and_errors(tmp_path, monkeypatch, capsys):
     from uwmarl.cli.eval import main
 
-    train(**train_kwargs(quick("train.epochs=1", "env.obs_near_m=4.0"), tmp_path / "ck"))
+    train(**train_kwargs(compose("train.epochs=1", "env.obs_near_m=4.0"), tmp_path / "ck"))
     ckpt = tmp_path / "ck" / CHECKPOINT
     out = tmp_path / "suite"
     code, stdout, err = _run(monkeypatch, capsys, main, "suite=quick", f"checkpoint={ckpt}",

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 import torch
 
-from tests.envs.conftest import make
+from tests.helpers import make
 from uwmarl.envs import reward
 from uwmarl.envs.config import RewardConfig, TargetConfig
 

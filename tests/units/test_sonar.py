@@ -7,7 +7,7 @@ import math
 import pytest
 import torch
 
-from tests.envs.conftest import make
+from tests.helpers import make
 from uwmarl.envs import sonar
 from uwmarl.envs.config import SonarConfig
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 import torch
 
-from tests.envs.conftest import Const, make, train_cfg
+from tests.helpers import Const, make, train_cfg
 from uwmarl.envs import AUVTrackingEnv
 from uwmarl.envs.config import SourceConfig, TargetConfig
 from uwmarl.envs.scenario import clearance, sample_free_points, site_bounds

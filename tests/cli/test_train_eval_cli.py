@@ -7,7 +7,7 @@ import json
 
 import pytest
 
-from tests.rl.conftest import quick, run_main, train_kwargs
+from tests.helpers import compose, run_main, train_kwargs
 from uwmarl.rl.checkpoint import CHECKPOINT
 from uwmarl.rl.train import train
 
@@ -17,7 +17,7 @@ _run = run_main
 @pytest.fixture(scope="module")
 def tiny_checkpoint(tmp_path_factory):
     d = tmp_path_factory.mktemp("ckpt")
-    train(**train_kwargs(quick("train.epochs=1"), d))
+    train(**train_kwargs(compose("train.epochs=1"), d))
     return d / CHECKPOINT
 
 
@@ -90,9 +90,9 @@ def test_residual_checkpoint_evaluates_in_its_own_action_space(tmp_path):
     from uwmarl.rl.evaluate import eval_env_config
     from uwmarl.rl.suite import checkpoint_policy_under_test, policy_env
 
-    cfg = quick("train.epochs=1", "env.action_mode=residual", "env.residual_scale=0.25")
+    cfg = compose("train.epochs=1", "env.action_mode=residual", "env.residual_scale=0.25")
     train(**train_kwargs(cfg, tmp_path))
-    direct = to_object(quick().env)
+    direct = to_object(compose().env)
     assert direct.action_mode == "direct"
     env = policy_env(checkpoint_policy_under_test(tmp_path / CHECKPOINT), direct, num_envs=2)
     assert env.config.action_mode == "residual" and env.config.residual_scale == 0.25
