@@ -18,8 +18,10 @@ from uwmarl.cli._hydra import CONF_DIR
 from uwmarl.config import register_all, to_object
 from uwmarl.envs import AUVTrackingEnv, EnvConfig
 from uwmarl.envs.config import TargetConfig
+from uwmarl.localization.config import LocalizerConfig
 from uwmarl.localization.dataset import DatasetSpec
-from uwmarl.localization.experiment import DataPlan
+from uwmarl.localization.experiment import DataPlan, train_run
+from uwmarl.localization.models import model_kwargs
 from uwmarl.rl.registry import resolve_n_agents
 
 CONF = CONF_DIR
@@ -132,3 +134,21 @@ def tiny_plan(cache_dir, **overrides) -> DataPlan:
     )
     rest = {k: v for k, v in overrides.items() if k not in spec_keys}
     return DataPlan(spec=spec, **(base | rest))
+
+
+#: small versions of every registered localizer (fast on two cores)
+SMALL_LOCALIZERS = {
+    "cnn": LocalizerConfig(name="cnn", channels=[16, 16, 32, 32, 32], hidden=[64]),
+    "elman": LocalizerConfig(name="elman", rnn_hidden=64, hidden=[64]),
+    "bp": LocalizerConfig(name="bp", hidden=[64, 64], activation="tanh"),
+}
+
+
+def train_small_localizer(plan, name, out_dir, epochs=12) -> dict:
+    """:func:`uwmarl.localization.experiment.train_run` of ``SMALL_LOCALIZERS[name]``: metrics."""
+    cfg = SMALL_LOCALIZERS[name]
+    return train_run(
+        plan, name=name, model_kwargs=model_kwargs(name, cfg), epochs=epochs, batch_size=64,
+        lr=3e-3, adam_eps=1e-8, lr_schedule="cosine", weight_decay=0.0, eval_batch_size=512,
+        n_inversion=5, n_crlb=20, seed=0, out_dir=out_dir, progress=False,
+    )

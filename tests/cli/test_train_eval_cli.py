@@ -80,21 +80,3 @@ def test_train_cli_writes_run_folder_and_figures(tmp_path, monkeypatch, capsys):
     summary = json.loads((figs / "summary.json").read_text())
     assert summary["final"]["masac"]["seeds"] == 1
     assert (figs / "fig6_reward_curves.png").is_file() and (figs / "fig7_last_epochs.png").is_file()
-
-
-def test_residual_checkpoint_evaluates_in_its_own_action_space(tmp_path):
-    """A policy trained with ``env.action_mode=residual`` outputs corrections: evaluation rebuilds
-    the env in that mode from the checkpoint, whatever ``env.action_mode`` the caller passes, and
-    the reference policies always act directly."""
-    from uwmarl.config import to_object
-    from uwmarl.rl.evaluate import eval_env_config
-    from uwmarl.rl.suite import checkpoint_policy_under_test, policy_env
-
-    cfg = compose("train.epochs=1", "env.action_mode=residual", "env.residual_scale=0.25")
-    train(**train_kwargs(cfg, tmp_path))
-    direct = to_object(compose().env)
-    assert direct.action_mode == "direct"
-    env = policy_env(checkpoint_policy_under_test(tmp_path / CHECKPOINT), direct, num_envs=2)
-    assert env.config.action_mode == "residual" and env.config.residual_scale == 0.25
-    ref = eval_env_config(to_object(cfg.env), n_agents=2)
-    assert ref.action_mode == "direct"

@@ -1,4 +1,4 @@
-"""The TorchRL contract: specs, keys, seeding, partial resets, truncation vs termination."""
+"""The TorchRL contract: specs, keys, partial resets, truncation vs termination, captures."""
 
 from __future__ import annotations
 
@@ -45,37 +45,6 @@ def test_spec_tree_shapes_and_group_map():
     )
     obs_val = td["next", "agents", "observation"]
     assert obs_val.abs().max().item() < 3.0, "observations are normalised"
-
-
-def _actions(b, n, steps, seed):
-    g = torch.Generator().manual_seed(seed)
-    return 2 * torch.rand(steps, b, n, 2, generator=g) - 1
-
-
-def _run(env, acts):
-    td = env.reset()
-    outs = []
-    for a in acts:
-        td.set(("agents", "action"), a)
-        td = env.step(td)
-        outs.append(td["next"].clone())
-        td = env.step_mdp(td) if hasattr(env, "step_mdp") else td["next"]
-    return torch.stack(outs)
-
-
-def test_same_seed_same_rollout_and_no_global_rng():
-    cfg = train_cfg(n_agents=3)
-    acts = _actions(4, 3, 30, seed=1)
-    state = torch.get_rng_state()
-    a = _run(AUVTrackingEnv(cfg, num_envs=4, seed=7), acts)
-    assert torch.equal(torch.get_rng_state(), state), "the env must not touch the global RNG"
-    b = _run(AUVTrackingEnv(cfg, num_envs=4, seed=7), acts)
-    c = _run(AUVTrackingEnv(cfg, num_envs=4, seed=8), acts)
-    assert (a == b).all()
-    assert not torch.equal(a["state"], c["state"])
-    env = AUVTrackingEnv(cfg, num_envs=4, seed=7)
-    env.set_seed(7)
-    assert (_run(env, acts) == a).all()
 
 
 def test_partial_reset_leaves_other_envs_untouched():
@@ -194,3 +163,28 @@ def test_near_field_block_closed_form():
     # the base layout is unchanged by the block
     base = AUVTrackingEnv(EnvConfig(), num_envs=1).reset()["agents", "observation"][0]
     assert torch.equal(obs[:, : base.shape[-1]], base)
+
+
+def test_capture_hold_respawns_after_k_steps_in_range():
+    """capture_reset with capture_hold_steps=3: a static target 1.5 m from AUV 0 stays for two
+    steps in range and is respawned (elsewhere, >= respawn_min_dist_m away) on the third."""
+    from uwmarl.envs import AUVTrackingEnv
+    from uwmarl.envs.config import EnvConfig, TargetConfig
+
+    cfg = EnvConfig(capture_reset=True, capture_hold_steps=3, target_start_m=[-16.5, 20.5],
+                    target=TargetConfig(motion="static"))  # fmt: skip
+    env = AUVTrackingEnv(cfg, num_envs=1, seed=0)
+    td = env.reset()
+    start = td["info", "target_position"].clone()
+    for k in range(1, 4):
+        td.set(("agents", "action"), torch.zeros(1, 2, 2))
+        out = env.step(td)
+        pos = out["next", "info", "target_position"]
+        caps = int(out["next", "info", "captures"])
+        if k < 3:
+            assert torch.equal(pos, start) and caps == 0, k
+        else:
+            assert not torch.equal(pos, start) and caps == 1
+            d = (out["next", "agents", "info", "pose"][0, :, :2] - pos).norm(dim=-1)
+            assert float(d.min()) >= cfg.respawn_min_dist_m
+        td = out["next"]

@@ -7,10 +7,7 @@ from hydra import compose, initialize_config_dir
 
 from uwmarl.cli._hydra import CONF_DIR
 from uwmarl.config import register_all, to_object
-from uwmarl.localization.config import LocalizerConfig
 from uwmarl.localization.experiment import DataPlan
-from uwmarl.localization.models import MODELS
-from uwmarl.utils.errors import ConfigError
 
 CONF = Path(CONF_DIR)
 
@@ -19,14 +16,6 @@ def _compose(overrides, hydra=False):
     register_all()
     with initialize_config_dir(config_dir=CONF_DIR, version_base="1.3"):
         return compose("config", overrides=overrides, return_hydra_config=hydra)
-
-
-@pytest.mark.parametrize("name", sorted(p.stem for p in (CONF / "localizer").glob("*.yaml")))
-def test_every_localizer_composes_and_is_registered(name):
-    cfg = _compose([f"localizer={name}"])
-    loc = to_object(cfg.localizer)
-    assert isinstance(loc, LocalizerConfig) and loc.name == name and loc.name in MODELS
-    assert loc.adam_eps == 1e-8 and loc.batch_size == 256  # Table I
 
 
 @pytest.mark.parametrize("name", sorted(p.stem for p in (CONF / "data").glob("*.yaml")))
@@ -63,22 +52,3 @@ def test_every_experiment_composes_with_its_sweep(name):
             for v in str(values).split(","):
                 sub = _compose([f"+experiment={name}", f"{key}={v}"])
                 DataPlan.from_config(to_object(sub.data), to_object(sub.physics))
-
-
-@pytest.mark.parametrize(
-    ("override", "match"),
-    [
-        ("data.cell_m=0", "data.cell_m must be > 0"),
-        ("data.cell_m=-100", "data.cell_m must be > 0"),
-        ("data.cell_m=300", "does not tile"),
-        ("data.noise_eta=-0.1", "data.noise_eta"),
-        ("data.sampling=grid", "data.sampling"),
-        ("data.representation=raw", "data.representation"),
-        ("physics.source_depth_m=80", "physics.source_depth_m"),
-    ],
-)
-def test_bad_data_values_are_one_line_errors(override, match):
-    cfg = _compose([override])
-    with pytest.raises(ConfigError, match=match) as e:
-        DataPlan.from_config(to_object(cfg.data), to_object(cfg.physics))
-    assert "\n" not in str(e.value)

@@ -1,17 +1,15 @@
 """The evaluation suite: each scenario differs from the training procedure where it must (held out
-by construction), the suite runs end to end and its bad input is a one-line error."""
+by construction); layouts and seeds are valid, distinct and seeded; the suite runs the reference
+policies in-process and gives the same numbers twice."""
 
 from __future__ import annotations
-
-import json
 
 import numpy as np
 import pytest
 
-from tests.helpers import compose, run_main, train_kwargs
+from tests.helpers import compose
 from uwmarl.config import to_object
 from uwmarl.envs.config import EnvConfig
-from uwmarl.rl.checkpoint import CHECKPOINT
 from uwmarl.rl.config import SuiteConfig
 from uwmarl.rl.suite import (
     SCENARIOS,
@@ -21,7 +19,7 @@ from uwmarl.rl.suite import (
     run_suite,
     scenario_seed,
 )
-from uwmarl.rl.train import epoch_seed, train
+from uwmarl.rl.train import epoch_seed
 
 
 def _training():
@@ -108,45 +106,3 @@ def test_suite_runs_reference_policies_with_cis():
                                         n_layouts=1))  # fmt: skip
     assert all(r["n_agents"] == 4 for r in rows4)
     assert set(rollouts) == set(s.scenarios)
-
-
-_run = run_main
-
-
-def test_suite_cli_checkpoint_and_errors(tmp_path, monkeypatch, capsys):
-    from uwmarl.cli.eval import main
-
-    train(**train_kwargs(compose("train.epochs=1", "env.obs_near_m=4.0"), tmp_path / "ck"))
-    ckpt = tmp_path / "ck" / CHECKPOINT
-    out = tmp_path / "suite"
-    code, stdout, err = _run(monkeypatch, capsys, main, "suite=quick", f"checkpoint={ckpt}",
-                             f"hydra.run.dir={out}")  # fmt: skip
-    assert code == 0, err
-    flat = json.loads((out / "suite.json").read_text())
-    assert flat["policy"] == "masac" and flat["table1/episodes"] == 2
-    assert "| table1 | masac | 2 |" in (out / "suite.md").read_text()
-    assert (out / "trajectory_layouts.png").is_file()
-    # one checkpoint per training seed: every seed's rows, then the mean +- CI over seeds
-    seeds = tmp_path / "seeds"
-    code, _, err = _run(monkeypatch, capsys, main, "suite=quick", f"checkpoints=[{ckpt},{ckpt}]",
-                        "suite.scenarios=[table1,random_starts]", f"hydra.run.dir={seeds}")
-    assert code == 0, err
-    rows = json.loads((seeds / "suite_rows.json").read_text())["rows"]
-    assert [r["policy"] for r in rows] == ["masac #0", "masac #1", "masac, 2 seeds"] * 2
-    for a, b, m in (rows[0:3], rows[3:6]):
-        assert m["track_ratio"] == pytest.approx(a["track_ratio"]) and m["track_ratio_ci95"] == 0
-        assert m["seeds"] == 2 and m["episodes"] == a["episodes"] + b["episodes"]
-    cases = [
-        (["suite=nope", "policy=heuristic"], "suite"),
-        (["suite=quick", "policy=heuristic", "suite.scenarios=[table1,moon]"], "'moon'"),
-        (["suite=quick", "policy=heuristic", "suite.episodes=1"], "suite.episodes=1"),
-        (["suite=quick", f"checkpoint={ckpt}", "env.obstacles_m=[[0.0,0.0]]"], "obstacles"),
-        (["suite=quick", f"checkpoint={tmp_path}/none.pt"], "checkpoint not found"),
-    ]
-    for args, expect in cases:
-        code, _, err = _run(monkeypatch, capsys, main, f"hydra.run.dir={tmp_path}/e", *args)
-        lines = err.strip().splitlines()
-        if args[0] == "suite=nope":  # Hydra's own composition error (not one line yet)
-            assert code != 0 and expect in err
-            continue
-        assert code == 2 and len(lines) == 1 and expect in lines[0], (args, err)

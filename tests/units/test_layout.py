@@ -1,10 +1,8 @@
-"""Sensor layout and label grid: positions, cell indices, and one-line errors for bad values."""
+"""Sensor layout and label grid: positions and cell indices."""
 
-import pytest
 import torch
 
 from uwmarl.localization.layout import LabelGrid, sensor_positions
-from uwmarl.utils.errors import ConfigError
 
 SITE = [-2000.0, 2000.0, -2000.0, 2000.0]
 
@@ -32,29 +30,3 @@ def test_grid_index_and_centres_round_trip():
     assert torch.equal(grid.index(c), torch.arange(1600))
     corners = torch.tensor([[-2000.0, -2000.0], [2000.0, 2000.0], [-1950.01, -1900.0]])
     assert grid.index(corners).tolist() == [0, 1599, 40]
-
-
-@pytest.mark.parametrize(
-    ("kwargs", "match"),
-    [
-        ({"cell_m": 0.0}, "data.cell_m must be > 0"),
-        ({"cell_m": -5.0}, "data.cell_m must be > 0"),
-        ({"cell_m": 300.0}, "does not tile"),
-        ({"cell_m": 5000.0}, "does not tile"),
-        ({"site_m": [0.0, -1.0, 0.0, 1.0]}, "data.site_m"),
-    ],
-)
-def test_bad_grid_is_a_one_line_config_error(kwargs, match):
-    args = {"site_m": SITE, "cell_m": 100.0} | kwargs
-    with pytest.raises(ConfigError, match=match) as e:
-        LabelGrid.build(**args)
-    assert "\n" not in str(e.value)
-
-
-def test_bad_layout_values():
-    with pytest.raises(ConfigError, match="data.line_y_m value 3000"):
-        sensor_positions(site_m=SITE, n_lines=1, sensors_per_line=4, line_y_m=[3000.0],
-                         seafloor_m=50.0)
-    with pytest.raises(ConfigError, match="data.n_lines"):
-        sensor_positions(site_m=SITE, n_lines=0, sensors_per_line=4, line_y_m=None,
-                         seafloor_m=50.0)

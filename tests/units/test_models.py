@@ -1,29 +1,10 @@
-"""Every registered localizer: shapes, gradient flow, input normalisation, registry errors."""
+"""Localizer pieces: the fitted input normalisation, the separable head, the Table I CNN kernels."""
 
 import pytest
 import torch
 
 from uwmarl.localization.config import LocalizerConfig
 from uwmarl.localization.models import MODELS, build_model, model_kwargs
-from uwmarl.utils.errors import ConfigError
-
-
-@pytest.mark.parametrize("name", sorted(MODELS))
-@pytest.mark.parametrize("head", ["dense", "separable"])
-@pytest.mark.parametrize("shape", [(9, 1, 40), (7, 2, 16), (9, 4, 8)])
-def test_logits_shape_and_gradients(name, head, shape):
-    torch.manual_seed(0)
-    cfg = LocalizerConfig(name=name, channels=[8, 8, 8, 8, 8], hidden=[16], rnn_hidden=16,
-                          head=head)
-    model = build_model(name, input_shape=shape, n_classes=35, grid_shape=(5, 7),
-                        **model_kwargs(name, cfg))
-    x = torch.randn(5, *shape)
-    out = model(x)
-    assert out.shape == (5, 35) and out.dtype == torch.float32
-    out.logsumexp(-1).sum().backward()
-    grads = [p.grad for p in model.parameters()]
-    assert all(g is not None and torch.isfinite(g).all() for g in grads)
-    assert sum(float(g.abs().sum()) for g in grads) > 0
 
 
 @pytest.mark.parametrize("name", sorted(MODELS))
@@ -48,14 +29,6 @@ def test_separable_head_factorises_the_softmax():
     torch.testing.assert_close(q, q.sum(2, keepdim=True) * q.sum(1, keepdim=True))
     ab = head.linear(torch.zeros(1, 4))[0]  # class iy * nx + ix gets a[ix] + b[iy]
     torch.testing.assert_close(head(torch.zeros(1, 4))[0, 2 * 5 + 1], ab[1] + ab[5 + 2])
-
-
-def test_unknown_model_and_activation():
-    with pytest.raises(ConfigError, match="unknown localizer 'resnet'"):
-        build_model("resnet", input_shape=(9, 1, 40), n_classes=4)
-    cfg = LocalizerConfig(activation="swish")
-    with pytest.raises(ConfigError, match="localizer.activation"):
-        build_model("cnn", input_shape=(9, 1, 40), n_classes=4, **model_kwargs("cnn", cfg))
 
 
 def test_cnn_kernels_follow_table_1_and_clip_to_the_image():

@@ -1,0 +1,88 @@
+"""Target-position sources of the env: truth, noisy, and the localizer source (grid match on a
+stand-in field, then on the physics field)."""
+
+from __future__ import annotations
+
+import pytest
+import torch
+
+from tests.helpers import Const, make, train_cfg
+from uwmarl.envs import AUVTrackingEnv
+from uwmarl.envs.config import SourceConfig
+from uwmarl.envs.target_feed import LocalizerSource
+from uwmarl.fusion.sources import GridMatchEstimator, tracking_sensors
+
+SITE = (-25.0, 25.0, -25.0, 25.0)
+
+
+def test_truth_and_noisy_sources():
+    env = make(num_envs=256, source=SourceConfig(kind="noisy", noise_std_m=0.5))
+    td = env.rollout(3)
+    err = td["next", "info", "target_estimate"] - td["next", "info", "target_position"]
+    assert err.std().item() == pytest.approx(0.5, rel=0.1)
+    assert td["next", "info", "localization_error"].mean().item() > 0.3
+
+
+def fake_field(sensors):
+    """A smooth stand-in for the dipole field: complex (B, R, 3) from 1 / r^3-like terms."""
+    rec = sensors[:, :2]
+
+    def field(xy):
+        d = xy.unsqueeze(-2) - rec  # (B, R, 2)
+        r2 = (d**2).sum(-1) + 20.0**2
+        ex, ey = d[..., 0] / r2**1.5, d[..., 1] / r2**1.5
+        ez = 1.0 / r2
+        return torch.stack([ex, ey, ez], -1).to(torch.complex128) * (1 + 0.5j)
+
+    return field
+
+
+def fake_noise(field, eta, generator):
+    """Eq 16 stand-in: E + |E| eta u, u ~ U[-1, 1]."""
+    u = 2 * torch.rand(field.shape, generator=generator, dtype=torch.float64) - 1
+    return field + field.abs() * eta * u
+
+
+def test_grid_match_estimator_recovers_positions():
+    sensors = tracking_sensors(SITE, 4, 10, 20.0)
+    assert sensors.shape == (40, 3) and sensors[:, 2].eq(20.0).all()
+    field = fake_field(sensors)
+    est = GridMatchEstimator(field, SITE, 1.0)
+    xy = torch.tensor([[-14.5, 20.5], [3.5, -7.5], [12.3, 4.8]], dtype=torch.float64)
+    out = est(field(xy))
+    assert (out - xy).abs().max().item() <= 0.5 + 1e-9  # nearest grid point (1 m spacing)
+
+
+def test_localizer_source_refreshes_every_k_steps():
+    sensors = tracking_sensors(SITE, 4, 10, 20.0)
+    field = fake_field(sensors)
+    calls = []
+
+    def estimator(readings):
+        calls.append(readings.shape)
+        assert readings.dtype == torch.complex128 and readings.shape[1:] == (40, 3)
+        return GridMatchEstimator(field, SITE, 1.0)(readings)
+
+    # no capture respawn: a respawned target is only seen at the next refresh, which would
+    # break the staleness bound below by the jump
+    cfg = dict(source=SourceConfig(kind="localizer"), capture_reset=False)
+    cfg["source"].localizer.refresh_every = 5
+    env = AUVTrackingEnv(train_cfg(**cfg), num_envs=3, estimator=estimator, field_fn=field,
+                         noise_fn=fake_noise)  # fmt: skip
+    assert isinstance(env.source, LocalizerSource)
+    td = env.rollout(12, Const(torch.zeros(2, 2)), break_when_any_done=False, auto_reset=True)
+    est = td["next", "info", "target_estimate"][0]
+    # held between refreshes (steps 5 and 10), changes at them
+    assert torch.equal(est[0], est[3]) and torch.equal(est[5], est[8])
+    assert not torch.equal(est[3], est[4])
+    err = td["next", "info", "localization_error"]
+    assert err.max().item() < 1.0 + 5 * 0.2 * 1.0 + 0.5  # grid + staleness (5 steps at 1 m/s)
+
+
+def test_localizer_source_with_the_physics_field():
+    pytest.importorskip("uwmarl.physics")
+    cfg = train_cfg(source=SourceConfig(kind="localizer"))
+    env = AUVTrackingEnv(cfg, num_envs=4, seed=0)
+    td = env.reset()
+    err = td["info", "localization_error"]
+    assert err.max().item() < 1.5  # 1 m grid, eta = 0.1
