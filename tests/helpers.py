@@ -9,6 +9,7 @@ from __future__ import annotations
 import dataclasses
 import sys
 from dataclasses import replace
+from pathlib import Path
 
 import torch
 from hydra import compose as hydra_compose
@@ -24,7 +25,7 @@ from uwmarl.localization.experiment import DataPlan, train_run
 from uwmarl.localization.models import model_kwargs
 from uwmarl.rl.registry import resolve_n_agents
 
-CONF = CONF_DIR
+CONF = Path(CONF_DIR)
 
 # --- envs ---------------------------------------------------------------------------------------
 
@@ -69,7 +70,7 @@ def compose(*overrides: str, config: str = "uwmarl_train", profile: str | None =
     ``hydra=True`` keeps the ``hydra`` node (sweeper params)."""
     register_all()
     head = [f"profile={profile}"] if profile else []
-    with initialize_config_dir(config_dir=CONF, version_base="1.3"):
+    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
         return hydra_compose(config_name=config, overrides=[*head, *overrides],
                              return_hydra_config=hydra)  # fmt: skip
 

@@ -23,10 +23,9 @@ from hydra import compose, initialize_config_dir
 from hydra.core.config_store import ConfigStore
 from omegaconf import DictConfig, OmegaConf
 
-from uwmarl.cli._hydra import CONF_DIR
+from tests.helpers import CONF
 from uwmarl.config import register_all
 
-CONF = Path(CONF_DIR)
 ROOTS = ["config"] + sorted(p.stem for p in CONF.glob("uwmarl_*.yaml"))
 
 # Deliberate deltas of a root config from the dataclass defaults: root -> {key: where it is set}.

@@ -3,18 +3,14 @@
 from __future__ import annotations
 
 from dataclasses import replace
-from pathlib import Path
 
 import pytest
-from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 
-from uwmarl.config import register_all
+from tests.helpers import CONF, compose
 from uwmarl.envs import AUVTrackingEnv, EnvConfig, make_env
 from uwmarl.envs.config import AUVConfig, RewardConfig, SourceConfig, TargetConfig
 from uwmarl.utils import ConfigError
-
-CONF = str(Path(__file__).resolve().parents[2] / "conf")
 
 BAD = [
     (dict(n_agents=0), "env.n_agents must be in 1..8, got 0"),
@@ -60,20 +56,16 @@ def test_bad_batch_size_and_localizer_keys():
         AUVTrackingEnv(replace(EnvConfig(), source=src))
 
 
-@pytest.mark.parametrize("name", sorted(p.stem for p in (Path(CONF) / "env").glob("*.yaml")))
+@pytest.mark.parametrize("name", sorted(p.stem for p in (CONF / "env").glob("*.yaml")))
 def test_every_env_config_composes_and_builds(name):
-    register_all()
-    with initialize_config_dir(CONF, version_base="1.3"):
-        cfg = compose("config", overrides=[f"env={name}"])
+    cfg = compose(f"env={name}", config="config", profile=None)
     env = make_env(cfg, num_envs=2)
     assert isinstance(env.config, EnvConfig) and env.batch_size == (2,)
     env.rollout(3)
 
 
 def test_paper_yaml_is_table_one():
-    register_all()
-    with initialize_config_dir(CONF, version_base="1.3"):
-        cfg = compose("config", overrides=["env=paper"])
+    cfg = compose("env=paper", config="config", profile=None)
     e = OmegaConf.to_object(cfg.env)
     assert e.n_agents == 2 and e.site_m == [-25.0, 25.0, -25.0, 25.0]
     assert e.auv_starts_m[:2] == [[-18.0, 20.5], [-18.0, 17.0]] and e.target_start_m == [

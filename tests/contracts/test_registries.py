@@ -4,13 +4,11 @@ composes, builds and passes gradients, and importing a registry alone fills it."
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import pytest
 import torch
 
-from tests.helpers import compose, train_kwargs
-from uwmarl.cli._hydra import CONF_DIR
+from tests.helpers import CONF, compose, train_kwargs
 from uwmarl.config import to_object
 from uwmarl.localization.config import LocalizerConfig
 from uwmarl.localization.models import MODELS, build_model, model_kwargs
@@ -20,7 +18,6 @@ from uwmarl.rl.train import train
 
 algorithm_spec("masac")  # fills the registry
 NAMES = sorted(ALGORITHMS)
-CONF = Path(CONF_DIR)
 
 
 @pytest.mark.parametrize("name", NAMES)
@@ -41,12 +38,10 @@ def test_registry_is_complete_on_import():
     that conf/algorithm/ offers."""
     import subprocess
     import sys
-    from pathlib import Path
 
     code = "from uwmarl.rl.registry import ALGORITHMS; print(' '.join(sorted(ALGORITHMS)))"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    conf = Path(__file__).resolve().parents[2] / "conf" / "algorithm"
-    assert out.stdout.split() == sorted(p.stem for p in conf.glob("*.yaml"))
+    assert out.stdout.split() == sorted(p.stem for p in (CONF / "algorithm").glob("*.yaml"))
 
 
 @pytest.mark.parametrize("name", sorted(p.stem for p in (CONF / "localizer").glob("*.yaml")))
