@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import pytest
 import torch
-from tensordict import TensorDict
 from torchrl.envs.utils import check_env_specs
 
 from tests.helpers import Const, make, train_cfg
@@ -127,24 +126,64 @@ def test_wrong_action_shape_names_the_key():
         env.step(td)
 
 
-def test_info_keys_present():
-    env = make(num_envs=2)
-    td = env.rollout(3)
+def test_info_keys_hold_what_they_name():
+    """Every documented info key is there and holds what it names, recomputed here from the pose,
+    the target position and the config: distances (target, obstacle surface, team-mate centre),
+    sonar detections (surface within R_det), lambda_2 of the one link (2 x its SNR, eq 12) and a
+    truth source's estimate; over 100 steps of the tracker, so the values move."""
+    from uwmarl.envs import HeuristicTracker, sonar
+
+    env = make(num_envs=2, max_steps=100)
+    td = env.rollout(100, HeuristicTracker(env))
     for key in ("dist_target", "min_dist_obstacle", "min_dist_teammate", "detections", "pose"):
         assert ("next", "agents", "info", key) in td.keys(True)
     for key in ("lambda2", "captures", "localization_error", "target_position", "target_estimate"):
         assert ("next", "info", key) in td.keys(True)
-    assert td["next", "info", "localization_error"].abs().max().item() == 0.0  # truth source
-
-
-def test_sacloss_sees_matching_shapes():
-    # SACLoss reads reward and done at the agent level: their shapes must match
-    env = make(num_envs=4, n_agents=2)
-    td = env.rollout(3)
     nxt = td["next"]
-    assert nxt["agents", "reward"].shape == nxt["agents", "done"].shape
-    assert torch.equal(nxt["agents", "done"], nxt["done"].unsqueeze(-2).expand(4, 3, 2, 1))
-    assert isinstance(td, TensorDict)
+    ai, info = nxt["agents", "info"], nxt["info"]
+    xy = ai["pose"][..., :2].double()  # (B, T, N, 2)
+    tgt = info["target_position"].double()
+    close = dict(rtol=0, atol=1e-4)
+    torch.testing.assert_close(ai["dist_target"][..., 0].double(),
+                               (xy - tgt.unsqueeze(-2)).norm(dim=-1), **close)  # fmt: skip
+    centres = torch.tensor(env.config.obstacles_m, dtype=torch.float64)
+    surface = (xy.unsqueeze(-2) - centres).norm(dim=-1) - env.config.obstacle_radius_m
+    torch.testing.assert_close(ai["min_dist_obstacle"][..., 0].double(), surface.amin(-1), **close)
+    gap = (xy[..., 0, :] - xy[..., 1, :]).norm(dim=-1)  # N = 2: the one team-mate
+    for i in range(2):
+        torch.testing.assert_close(ai["min_dist_teammate"][..., i, 0].double(), gap, **close)
+    det = (surface <= env.detection_range_m).sum(-1)
+    assert torch.equal(ai["detections"][..., 0], det)
+    assert len(det.unique()) >= 2, "the run should see obstacles come and go"
+    s = env.config.sonar
+    snr = sonar.link_snr_db(gap, f_khz=s.freq_khz, source_level_db=s.source_level_db,
+                            noise_db=env.noise_db, directivity_db=s.directivity_index_db)
+    lam = torch.where(snr >= s.detection_threshold_db, 2 * snr, torch.zeros_like(snr))
+    torch.testing.assert_close(info["lambda2"][..., 0].double(), lam, rtol=1e-5, atol=1e-3)
+    assert torch.equal(info["target_estimate"], info["target_position"])  # the truth source
+    assert info["localization_error"].abs().max().item() == 0.0
+    assert (info["captures"] >= 0).all() and (info["captures"].diff(dim=1) >= 0).all()
+
+
+def test_agent_done_and_reward_match_the_root_where_episodes_end():
+    """SACLoss reads reward and done at the agent level: their shapes match, and the agent-level
+    done / terminated / truncated are the root flags, on a rollout where env 0 terminates (drives
+    off the site, then auto-resets) while the others run to the time limit."""
+    env = make(num_envs=4, n_agents=2, max_steps=12, obstacles_m=[],
+               auv_starts_m=[[20.0, 0.0], [20.0, 4.0]], target=TargetConfig(motion="static"))
+
+    def policy(td):  # env 0 full ahead through the x = 25 m wall, the others still
+        a = torch.zeros(4, 2, 2)
+        a[0, :, 0] = 1.0
+        return td.set(("agents", "action"), a)
+
+    td = env.rollout(12, policy, break_when_any_done=False)
+    nxt = td["next"]
+    assert nxt["agents", "reward"].shape == nxt["agents", "done"].shape == (4, 12, 2, 1)
+    for flag in ("done", "terminated", "truncated"):
+        assert torch.equal(nxt["agents", flag], nxt[flag].unsqueeze(-2).expand(4, 12, 2, 1)), flag
+    assert nxt["terminated"][0].any() and not nxt["terminated"][1:].any()
+    assert nxt["truncated"][1:, -1].all() and not nxt["done"][1:, :-1].any()
 
 
 def test_near_field_block_closed_form():
