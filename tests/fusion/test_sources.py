@@ -80,9 +80,22 @@ def test_localizer_source_refreshes_every_k_steps():
 
 
 def test_localizer_source_with_the_physics_field():
-    pytest.importorskip("uwmarl.physics")
+    """The default localizer source reads the physics stage's HED field (eq 14, the exact
+    quadrature as reference) at its 40 seafloor sensors, and grid-matches it to within the 1 m
+    grid at eta = 0.1."""
+    from uwmarl.physics import hed_field  # the project's own module: never skipped
+
     cfg = train_cfg(source=SourceConfig(kind="localizer"))
     env = AUVTrackingEnv(cfg, num_envs=4, seed=0)
     td = env.reset()
     err = td["info", "localization_error"]
     assert err.max().item() < 1.5  # 1 m grid, eta = 0.1
+    ph = cfg.source.localizer.physics
+    xy = td["info", "target_position"].double()
+    src = torch.cat([xy, torch.full((4, 1), ph.source_depth_m, dtype=torch.float64)], -1)
+    sensors = env.source.sensors_xyz
+    assert sensors.shape == (40, 3) and sensors[:, 2].eq(ph.depth_m[1]).all()
+    exact = hed_field(src, sensors, moment=ph.moment_am, heading=ph.heading_rad,
+                      **ph.field_kwargs())  # fmt: skip
+    fast = env.source.field_fn(xy)
+    assert float((fast - exact).abs().max() / exact.abs().max()) < 1e-4
