@@ -19,8 +19,11 @@ def test_convergence_epoch_of_a_ramp():
     ramp = [0] * 10 + list(range(10, 101, 10)) + [100] * 20
     out = convergence_epochs(_runs([ramp, ramp]))["masac"]
     assert out["epochs"] == [22, 22] and out["ci"] == 0
-    # a seed that never gets there reports the run length
-    assert convergence_epochs(_runs([[0] * 20]))["masac"]["epochs"] in ([1], [5])
+    # a flat curve is already at its final level: the first full 5-epoch window
+    assert convergence_epochs(_runs([[0] * 20]))["masac"]["epochs"] == [5]
+    # a seed that never gets there (a diverged, NaN curve) reports the run length
+    out = convergence_epochs(_runs([ramp, [float("nan")] * 40]))["masac"]
+    assert out["epochs"] == [22, 40]
 
 
 def test_last_epochs_mean_and_variance():
