@@ -127,8 +127,20 @@ def test_nan_terminal_next_obs_gives_finite_ppo_losses():
 
 
 def test_team_critic_outputs_one_value_per_team():
+    """``team_critic=True``: both agents get the same value, a function of the joint input (agent
+    1's action moves agent 0's value); the per-agent critic gives each agent its own."""
     env, td = _batch(2)
     learner = _learner("masac", 2, env, team_critic=True)
-    out = learner.qvalue(td.reshape(-1).select(OBS, ("agents", "action")))
-    q = out.get(("agents", "state_action_value"))
+    inp = td.reshape(-1).select(OBS, ("agents", "action"))
+
+    def q_of(module, batch):
+        return module(batch.clone()).get(("agents", "state_action_value"))
+
+    q = q_of(learner.qvalue, inp)
     assert torch.allclose(q[:, 0], q[:, 1])
+    assert q[:, 0].std() > 0  # not a constant
+    other = inp.clone()
+    other.get(("agents", "action"))[:, 1] *= -1
+    assert not torch.allclose(q_of(learner.qvalue, other)[:, 0], q[:, 0])
+    own = q_of(_learner("masac", 2, env, team_critic=False).qvalue, inp)
+    assert not torch.allclose(own[:, 0], own[:, 1])
