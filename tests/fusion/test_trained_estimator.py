@@ -10,39 +10,12 @@ from uwmarl.envs import AUVTrackingEnv, EnvConfig
 from uwmarl.envs.config import LocalizerConfig as EnvLocalizerConfig
 from uwmarl.envs.config import SourceConfig
 from uwmarl.fusion.estimators import TrainedLocalizer
-from uwmarl.localization.config import LocalizerConfig
-from uwmarl.localization.dataset import DatasetSpec
-from uwmarl.localization.experiment import DataPlan, train_run
-from uwmarl.localization.models import model_kwargs
 from uwmarl.physics import FieldTable, add_noise
 from uwmarl.utils import ConfigError
 
-SITE = (-25.0, 25.0, -25.0, 25.0)
-PHYS = dict(freq_hz=5.0, depth_m=(0.0, 20.0), conductivity_s_per_m=(1e-8, 3.33, 1.0),
-            source_depth_m=5.0, moment_am=1.0, heading_rad=0.0)
 
-
-@pytest.fixture(scope="module")
-def checkpoint(tmp_path_factory):
-    """A small CNN on the tracking site: 12.5 m cells (16 classes), one line of 8 sensors."""
-    torch.set_num_threads(1)
-    spec = DatasetSpec(site_m=SITE, cell_m=12.5, n_lines=1, sensors_per_line=8, line_y_m=None,
-                       sampling="uniform", **PHYS)
-    plan = DataPlan(spec=spec, n_train=2000, n_val=300, n_test=300, seed=0, noise_eta=0.1,
-                    noise_floor_v_per_m=0.0, representation="logamp_phase",
-                    resample_noise=True, cache_dir=None)
-    cfg = LocalizerConfig(name="cnn", channels=[16, 16, 32, 32, 32], hidden=[64])
-    out = tmp_path_factory.mktemp("loc")
-    m = train_run(plan, name="cnn", model_kwargs=model_kwargs("cnn", cfg), epochs=10,
-                  batch_size=64, lr=3e-3, adam_eps=1e-8, lr_schedule="cosine", weight_decay=0.0,
-                  eval_batch_size=512, n_inversion=0, n_crlb=0, seed=0, out_dir=out,
-                  progress=False)
-    assert m["test/accuracy"] > 0.5
-    return str(out / "checkpoints" / "best.pt"), spec
-
-
-def test_estimator_maps_readings_to_positions(checkpoint):
-    path, spec = checkpoint
+def test_estimator_maps_readings_to_positions(tracking_localizer):
+    path, spec = tracking_localizer
     est = TrainedLocalizer(path, sensors_xyz=spec.sensors())
     table = FieldTable(spec.sensors(), source_depth=5.0, freq=5.0, depth=(0.0, 20.0),
                        conductivity=(1e-8, 3.33, 1.0), r_max=100.0)
@@ -65,8 +38,8 @@ def _env_cfg(path, per_line=8, seabed=1.0):
     return EnvConfig(source=SourceConfig(kind="localizer", localizer=loc), max_steps=20)
 
 
-def test_env_runs_on_the_trained_localizer(checkpoint):
-    path, _ = checkpoint
+def test_env_runs_on_the_trained_localizer(tracking_localizer):
+    path, _ = tracking_localizer
     env = AUVTrackingEnv(_env_cfg(path), num_envs=4, seed=0)
     td = env.rollout(10, break_when_any_done=False)
     err = td["next", "info", "localization_error"]
@@ -74,16 +47,16 @@ def test_env_runs_on_the_trained_localizer(checkpoint):
     assert float(err.median()) < 12.5 * math.sqrt(2)
 
 
-def test_mismatched_sensor_layout_is_one_line(checkpoint):
-    path, _ = checkpoint
+def test_mismatched_sensor_layout_is_one_line(tracking_localizer):
+    path, _ = tracking_localizer
     with pytest.raises(ConfigError, match="sensor layout") as exc:
         AUVTrackingEnv(_env_cfg(path, per_line=10), num_envs=1)
     assert "\n" not in str(exc.value)
 
 
-def test_another_earth_model_is_one_line(checkpoint):
+def test_another_earth_model_is_one_line(tracking_localizer):
     """A localizer trained on a 1 S/m seabed is refused by an env whose seabed is 0.1 S/m."""
-    path, _ = checkpoint
+    path, _ = tracking_localizer
     with pytest.raises(ConfigError, match=r"physics.conductivity_s_per_m") as exc:
         AUVTrackingEnv(_env_cfg(path, seabed=0.1), num_envs=1)
     assert "\n" not in str(exc.value)
@@ -94,8 +67,8 @@ def test_trained_estimator_needs_a_checkpoint():
         AUVTrackingEnv(_env_cfg(None), num_envs=1)
 
 
-def test_corrupt_checkpoint_is_refused(checkpoint, tmp_path):
-    path, _ = checkpoint
+def test_corrupt_checkpoint_is_refused(tracking_localizer, tmp_path):
+    path, _ = tracking_localizer
     bad = tmp_path / "best.pt"
     bad.write_bytes(open(path, "rb").read()[:-10])
     (tmp_path / "best.pt.sha256").write_text(open(path + ".sha256").read())
