@@ -5,6 +5,7 @@ evaluated in its own action space."""
 from __future__ import annotations
 
 import pytest
+import torch
 
 from tests.helpers import compose, train_kwargs
 from uwmarl.rl.checkpoint import CHECKPOINT, load_checkpoint
@@ -66,11 +67,28 @@ def test_bad_input_is_one_line_naming_the_key(tmp_path):
 
 
 def test_heuristic_warmup_runs_and_is_off_policy_only(tmp_path):
-    cfg = compose("train.epochs=1", "train.eval_every=0", "train.warmup_policy=heuristic",
-                "algorithm.warmup_frames=200")  # fmt: skip
-    train(**train_kwargs(cfg, tmp_path))
-    state = load_checkpoint(tmp_path / CHECKPOINT)
-    assert state["learner"]["counters"]["frames"] == 200
+    """``train.warmup_policy=heuristic`` (noise 0): every warm-up frame in the replay buffer holds
+    the scripted tracker's action on its stored observation (uniform random warm-up does not);
+    an on-policy algorithm refuses it."""
+    from uwmarl.envs import AUVTrackingEnv, HeuristicTracker
+    from uwmarl.keys import ACTION, OBS
+
+    def warmup_rows(policy, out):
+        cfg = compose("train.epochs=1", "train.eval_every=0", f"train.warmup_policy={policy}",
+                      "train.warmup_noise=0.0", "algorithm.warmup_frames=200")  # fmt: skip
+        kw = train_kwargs(cfg, out)
+        train(**kw)
+        state = load_checkpoint(out / CHECKPOINT)
+        assert state["learner"]["counters"]["frames"] == 200  # the whole epoch is warm-up
+        rows = state["learner"]["buffer"]["rows"]
+        tracker = HeuristicTracker(AUVTrackingEnv(kw["env_cfg"], num_envs=1))
+        return rows.get(ACTION), tracker.act(rows.get(OBS))
+
+    stored, tracker = warmup_rows("heuristic", tmp_path / "h")
+    assert stored.shape[0] == 200
+    torch.testing.assert_close(stored, tracker, rtol=0, atol=1e-6)
+    stored, tracker = warmup_rows("random", tmp_path / "r")
+    assert (stored - tracker).abs().max() > 0.5
     with pytest.raises(ConfigError, match=r"train.warmup_policy=heuristic needs an off-policy"):
         train(**train_kwargs(compose("algorithm=ppo", "train.warmup_policy=heuristic"), tmp_path))
 
