@@ -61,6 +61,7 @@ def test_every_env_config_composes_and_builds(name):
     cfg = compose(f"env={name}", config="config", profile=None)
     env = make_env(cfg, num_envs=2)
     assert isinstance(env.config, EnvConfig) and env.batch_size == (2,)
+    assert env.config == OmegaConf.to_object(cfg.env)  # built from the file's values
     env.rollout(3)
 
 
