@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tests.envs.conftest import make
+from tests.helpers import make
 from uwmarl.cli.figures import FIGURES, PNG_MAGIC, main
 from uwmarl.envs import HeuristicTracker
 from uwmarl.envs.render import episode_figure, episode_from_rollout, png_bytes, save_episode

@@ -74,8 +74,8 @@ from uwmarl.utils import ConfigError
 
 #: :class:`~uwmarl.envs.scene.Scene` constants that are also plain env attributes
 SCENE_ATTRIBUTES = ("bounds", "centres", "radii", "n_obstacles", "site_centre", "half",
-                    "diagonal", "detection_range_m", "link_range_m", "obs_layout", "obs_dim",
-                    "state_dim")  # fmt: skip
+                    "diagonal", "noise_db", "detection_range_m", "link_range_m", "obs_layout",
+                    "obs_dim", "state_dim")  # fmt: skip
 
 
 class AUVTrackingEnv(EnvBase):

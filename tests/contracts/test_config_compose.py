@@ -1,0 +1,41 @@
+"""Every option of every config group composes with the root config and converts to its schema
+(the experiments, with their sweeps: ``test_localization_config.py``)."""
+
+import pytest
+from omegaconf import OmegaConf
+
+from tests.helpers import CONF, compose
+
+GROUPS = sorted(p.name for p in CONF.iterdir() if p.is_dir() and p.name != "experiment")
+OPTIONS = [(g, f.stem) for g in GROUPS for f in sorted((CONF / g).glob("*.yaml"))]
+
+
+ROOT_GROUPS = {next(iter(d)) for d in OmegaConf.to_container(OmegaConf.load(CONF / "config.yaml"))[
+    "defaults"] if isinstance(d, dict)}  # fmt: skip
+
+
+@pytest.mark.parametrize("group, option", OPTIONS, ids=[f"{g}={o}" for g, o in OPTIONS])
+def test_group_option_composes(group, option):
+    # groups the shared root does not select (e.g. suite, selected by uwmarl-eval) are appended
+    override = f"{group}={option}" if group in ROOT_GROUPS else f"+{group}={option}"
+    cfg = compose(override, config="config", profile=None)
+    for key in cfg:
+        node = cfg[key]
+        if OmegaConf.is_config(node) and OmegaConf.get_type(node) not in (dict, None):
+            OmegaConf.to_object(node)  # the typed schema accepts the values
+
+
+def test_quick_profile_composes():
+    cfg = compose(config="config", profile="quick")
+    assert cfg.field.n_sources < 401
+
+
+@pytest.mark.parametrize("root", sorted(p.stem for p in CONF.glob("uwmarl_*.yaml")))
+@pytest.mark.parametrize("profile", ["default", "quick"])
+def test_command_roots_compose(root, profile):
+    """Each command's own root (uwmarl-train, -eval, -pipeline) composes with both profiles."""
+    import importlib
+
+    importlib.import_module("uwmarl.cli.pipeline")  # registers the pipeline schema
+    cfg = compose(config=root, profile=profile)
+    assert "env" in cfg and "algorithm" in cfg
