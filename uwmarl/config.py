@@ -4,8 +4,9 @@ One source of truth: the dataclass defaults are the values the default CLI run u
 where the paper gives one, otherwise the measured recipe), so the Python API (``EnvConfig()``, ...)
 and the CLI run the same experiment. Each group YAML in ``conf/<group>/`` starts with
 ``defaults: [<group>_schema, _self_]`` so Hydra validates it against the dataclass, and states only
-its deltas from those defaults (``tests/contracts/test_config_source.py`` checks both). Entry points call
-:func:`to_object` once and pass plain arguments below; nothing under ``uwmarl`` reads ``cfg``.
+its deltas from those defaults (``tests/contracts/test_config_source.py`` checks both). Entry
+points call :func:`to_object` once and pass plain arguments below; nothing under ``uwmarl``
+reads ``cfg``.
 
 Each stage keeps its schema next to its code (``uwmarl/<stage>/config.py``) and registers it with
 :func:`register` at import; :func:`register_all` imports them so one call sets up the store.
