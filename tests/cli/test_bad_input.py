@@ -19,6 +19,12 @@ from uwmarl.cli._hydra import CONF_DIR, precheck, sweep_combinations
 T, E, L, P, F, FI = ("uwmarl_train", "uwmarl_eval", "uwmarl_localize", "uwmarl_pipeline", "config",
                      "uwmarl_train_figures")  # fmt: skip
 CASES = [
+    # device (every command)
+    (T, ["device=gpu"], "device=gpu: must be cpu, cuda, cuda:N or auto"),
+    (E, ["device=gpu"], "device=gpu"),
+    (L, ["device=cuda:x"], "device=cuda:x"),
+    (P, ["device=gpu"], "device=gpu"),
+    (F, ["device=tpu"], "device=tpu"),
     # algorithm (uwmarl-train)
     (T, ["algorithm.batch_size=0"], "algorithm.batch_size=0: must be >= 1"),
     (T, ["algorithm.hidden=0"], "algorithm.hidden=0"),

@@ -71,9 +71,14 @@ def one_line(exc: BaseException) -> str:
 
 
 def validate_tree(cfg: DictConfig) -> None:
-    """Validate every typed node of a composed config once: declared ranges and finiteness
+    """Validate every typed node of a composed config once: the root ``device``
+    (:func:`uwmarl.utils.device.resolve_device`), declared ranges and finiteness
     (:func:`uwmarl.config.check_ranges`), then the env's and the suite's own checks."""
     from uwmarl.config import to_object
+    from uwmarl.utils.device import resolve_device
+
+    if "device" in cfg:
+        resolve_device(cfg.device)
 
     for key in cfg:
         node = cfg[key]

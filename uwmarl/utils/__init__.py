@@ -1,5 +1,6 @@
-"""Small shared helpers: atomic, verified file I/O and user-facing errors."""
+"""Small shared helpers: atomic, verified file I/O, user-facing errors, the device."""
 
+from uwmarl.utils.device import resolve_device
 from uwmarl.utils.errors import ConfigError, TrainingDiverged
 from uwmarl.utils.io import (
     atomic_torch_save,
@@ -17,4 +18,5 @@ __all__ = [
     "atomic_write_json",
     "file_sha256",
     "load_verified",
+    "resolve_device",
 ]

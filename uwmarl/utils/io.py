@@ -124,11 +124,13 @@ def kind_of(obj: Any) -> tuple[str | None, int | None]:
     return None, None
 
 
-def load_artifact(path: str | os.PathLike, kind: str) -> dict:
-    """A verified file of ``kind``: ConfigError naming the file, what it is and what was expected
-    when it is another kind, not a uwmarl file, or of a version this code does not read."""
+def load_artifact(path: str | os.PathLike, kind: str, *, map_location="cpu") -> dict:
+    """A verified file of ``kind`` with its tensors on ``map_location``: ConfigError naming the
+    file, what it is and what was expected when it is another kind, not a uwmarl file, or of a
+    version this code does not read."""
     what, version = KINDS[kind]
-    obj = load_verified(path, what=what.split(" (")[0].removeprefix("a "))
+    obj = load_verified(path, what=what.split(" (")[0].removeprefix("a "),
+                        map_location=map_location)
     found, ver = kind_of(obj)
     if found != kind:
         got = KINDS[found][0] if found in KINDS else "not a uwmarl file"
@@ -139,8 +141,9 @@ def load_artifact(path: str | os.PathLike, kind: str) -> dict:
     return obj
 
 
-def load_verified(path: str | os.PathLike, *, what: str = "file") -> Any:
-    """Load a file written by :func:`atomic_torch_save` after checking its checksum.
+def load_verified(path: str | os.PathLike, *, what: str = "file", map_location="cpu") -> Any:
+    """Load a file written by :func:`atomic_torch_save` after checking its checksum, its tensors
+    mapped to ``map_location`` (files written on any device load on any other).
 
     Raises ConfigError (one line, naming the file) when it is missing, has no checksum, or the
     checksum does not match.
@@ -156,7 +159,7 @@ def load_verified(path: str | os.PathLike, *, what: str = "file") -> Any:
     if hashlib.sha256(data).hexdigest() != expected:
         raise ConfigError(f"{what} {path} is corrupt (checksum mismatch)")
     try:
-        return torch.load(io.BytesIO(data), map_location="cpu", weights_only=False)
+        return torch.load(io.BytesIO(data), map_location=map_location, weights_only=False)
     except Exception as exc:  # noqa: BLE001 - any unpickling failure is a corrupt file to the user
         raise ConfigError(f"{what} {path} could not be read: {type(exc).__name__}") from None
 
