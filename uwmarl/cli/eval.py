@@ -30,26 +30,31 @@ from uwmarl.cli._hydra import cli, run_dir
 from uwmarl.config import to_object
 from uwmarl.rl.evaluate import evaluate_report
 from uwmarl.rl.suite import named_policy_under_test, seeds_report, suite_report
+from uwmarl.utils.device import resolve_device
 
 
-def policy_under_test(cfg: DictConfig, n_agents: int):
-    """The ``policy`` / ``checkpoint`` keys as a policy to evaluate."""
-    return named_policy_under_test(str(cfg.policy), cfg.get("checkpoint"), n_agents)
+def policy_under_test(cfg: DictConfig, n_agents: int, device="cpu"):
+    """The ``policy`` / ``checkpoint`` keys as a policy to evaluate (a checkpoint's actor on
+    ``device``)."""
+    return named_policy_under_test(str(cfg.policy), cfg.get("checkpoint"), n_agents,
+                                   device=device)  # fmt: skip
 
 
 def task(cfg: DictConfig) -> None:
+    device = resolve_device(cfg.device)
     env_cfg, ecfg = to_object(cfg.env), to_object(cfg.eval)
     torch.set_num_threads(int(cfg.train.threads))
     if cfg.get("suite") is not None:
         s = to_object(cfg.suite)
         paths = list(cfg.get("checkpoints") or [])
         if paths:  # several training seeds: every seed's rows and the mean +- CI over seeds
-            print(seeds_report(paths, env_cfg, s, run_dir(), log=print), end="")
+            print(seeds_report(paths, env_cfg, s, run_dir(), log=print, device=device), end="")
         else:
-            pol = policy_under_test(cfg, s.n_agents or env_cfg.n_agents)
-            print(suite_report(pol, env_cfg, s, run_dir(), log=print), end="")
+            pol = policy_under_test(cfg, s.n_agents or env_cfg.n_agents, device)
+            print(suite_report(pol, env_cfg, s, run_dir(), log=print, device=device), end="")
         return
-    metrics = evaluate_report(policy_under_test(cfg, env_cfg.n_agents), env_cfg, ecfg, run_dir())
+    metrics = evaluate_report(policy_under_test(cfg, env_cfg.n_agents, device), env_cfg, ecfg,
+                              run_dir(), device=device)  # fmt: skip
     print(f"{metrics['policy']}: {int(metrics['episodes'])} episodes, team reward "
           f"{metrics['team_reward']:.4g}, track ratio {metrics['track_ratio']:.3f} (all "
           f"{metrics['track_ratio_all']:.3f}), collisions/episode "

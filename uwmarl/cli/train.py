@@ -4,6 +4,7 @@
     uwmarl-train algorithm=sac seed=1 env.random_start=true
     uwmarl-train -m algorithm=masac,isac,sac,ppo seed=0,1,2
     uwmarl-train resume=outputs/train/<time>/checkpoint.pt train.epochs=200
+    uwmarl-train device=cuda                           # envs, collector, learner on the GPU
 
 The run folder gets ``run.json`` (algorithm, seed, flat hyper-parameters), ``checkpoint.pt``
 (+ ``.sha256``), ``history.json``, ``metrics.json`` (the last epoch's row) and ``tb/``
@@ -17,12 +18,15 @@ from omegaconf import DictConfig
 from uwmarl.cli._hydra import cli, run_dir
 from uwmarl.config import to_object
 from uwmarl.rl.train import train_run
+from uwmarl.utils.device import resolve_device
 
 
 def task(cfg: DictConfig) -> None:
+    device = resolve_device(cfg.device)
     algo = to_object(cfg.algorithm)
     row = train_run(algo, to_object(cfg.env), to_object(cfg.train), to_object(cfg.eval),
-                    seed=int(cfg.seed), out_dir=run_dir(), resume=cfg.resume)  # fmt: skip
+                    seed=int(cfg.seed), out_dir=run_dir(), resume=cfg.resume,
+                    device=device)  # fmt: skip
     print(f"{algo.name}: {row['epoch']} epochs, {row['frames']} frames, {row['updates']} updates; "
           f"train team reward {row.get('train/team_reward', float('nan')):.4g}, "
           f"eval track ratio {row.get('eval/track_ratio', float('nan')):.3f}")  # fmt: skip

@@ -2,8 +2,9 @@
 
 A checkpoint (kind ``uwmarl.training-checkpoint``, :mod:`uwmarl.utils.io`) holds the algorithm and
 env configs as dicts, the epoch count, the learner's state (networks, targets, alpha, optimisers,
-filled replay rows, counters), the torch RNG state and the history rows: everything an exact
-resume needs. Evaluation reads the env config from it to rebuild the env the policy was trained in.
+filled replay rows, counters), the torch RNG state (and the CUDA one, trained on CUDA) and the
+history rows: everything an exact resume needs. Evaluation reads the env config from it to rebuild
+the env the policy was trained in.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ from pathlib import Path
 import torch
 
 from uwmarl.utils import ConfigError
+from uwmarl.utils.device import rng_state
 from uwmarl.utils.io import load_artifact, stamp
 
 CHECKPOINT = "checkpoint.pt"
@@ -25,22 +27,26 @@ def spec_sizes(env) -> tuple[int, object]:
     return obs_dim, env.full_action_spec_unbatched["agents", "action"]
 
 
-def checkpoint_state(learner, *, algorithm: dict, env: dict, epoch: int, history: list) -> dict:
-    """The checkpoint of a run after ``epoch`` epochs (to be written atomically)."""
+def checkpoint_state(learner, *, algorithm: dict, env: dict, epoch: int, history: list,
+                     device: torch.device | str = "cpu") -> dict:
+    """The checkpoint of a run after ``epoch`` epochs (to be written atomically); the RNG state
+    of ``device`` (the CUDA generator's too on a CUDA device)."""
     return stamp({
         "algorithm": algorithm,
         "env": env,
         "epoch": epoch,
         "learner": learner.state_dict(),
-        "rng": {"torch": torch.get_rng_state()},
+        "rng": rng_state(device),
         "history": history,
     }, KIND)  # fmt: skip
 
 
-def load_checkpoint(path: str | Path, *, algorithm: str | None = None) -> dict:
-    """A verified checkpoint; ConfigError (naming the file) if missing, corrupt or of another
+def load_checkpoint(path: str | Path, *, algorithm: str | None = None,
+                    device: torch.device | str = "cpu") -> dict:
+    """A verified checkpoint, its tensors mapped to ``device`` (a checkpoint written on any
+    device loads on any other); ConfigError (naming the file) if missing, corrupt or of another
     algorithm than ``algorithm``."""
-    state = load_artifact(path, KIND)
+    state = load_artifact(path, KIND, map_location=device)
     if algorithm is not None and state["algorithm"]["name"] != algorithm:
         raise ConfigError(
             f"checkpoint {path} was trained with algorithm={state['algorithm']['name']}, "

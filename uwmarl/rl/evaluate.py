@@ -91,10 +91,11 @@ def seeded_episode_rows(env: AUVTrackingEnv, policy, *, horizon: int, seed: int,
 
 
 def episode_rows(env: AUVTrackingEnv, policy, *, horizon: int, seed: int):
-    """As :func:`run_episodes`, but the per-episode metric rows instead of their means."""
+    """As :func:`run_episodes`, but the per-episode metric rows instead of their means (the
+    rollout, run on the env's device, is returned on the CPU)."""
     env.set_seed(seed)
     with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
-        td = env.rollout(horizon, policy, break_when_any_done=False, auto_reset=True)
+        td = env.rollout(horizon, policy, break_when_any_done=False, auto_reset=True).cpu()
     b = env.batch_size[0]
     cfg = env.config
     stats = EpisodeStats(b, env.n_agents, target_distance_m=cfg.target_distance_m,
@@ -108,11 +109,11 @@ def episode_rows(env: AUVTrackingEnv, policy, *, horizon: int, seed: int):
     return stats.rows, td
 
 
-def evaluate_report(policy, env_cfg, ecfg, out) -> dict:
+def evaluate_report(policy, env_cfg, ecfg, out, device: torch.device | str = "cpu") -> dict:
     """``ecfg.episodes`` deterministic episodes per seed over ``ecfg.seeds`` seeds of a policy
-    under test (:class:`uwmarl.rl.suite.PolicyUnderTest`) on ``env_cfg``, written into the folder
-    ``out``: ``metrics.json`` (flat means and ``<metric>_ci95``; returned), ``episodes.json``,
-    ``trajectory.png`` (first episode)."""
+    under test (:class:`uwmarl.rl.suite.PolicyUnderTest`) on ``env_cfg`` (env on ``device``,
+    the policy's), written into the folder ``out``: ``metrics.json`` (flat means and
+    ``<metric>_ci95``; returned), ``episodes.json``, ``trajectory.png`` (first episode)."""
     from uwmarl.envs.render import render_episode
     from uwmarl.rl.metrics import ci95
     from uwmarl.rl.suite import policy_env
@@ -125,7 +126,7 @@ def evaluate_report(policy, env_cfg, ecfg, out) -> dict:
         raise ConfigError(f"eval.episodes={ecfg.episodes} must be >= 1")
     if ecfg.max_steps is not None and ecfg.max_steps < 1:
         raise ConfigError(f"eval.max_steps={ecfg.max_steps} must be >= 1")
-    env = policy_env(policy, env_cfg, ecfg.episodes)
+    env = policy_env(policy, env_cfg, ecfg.episodes, device=device)
     horizon = ecfg.max_steps or env_cfg.max_steps
     rows, first = seeded_episode_rows(env, policy.make(env), horizon=horizon, seed=ecfg.seed,
                                       seeds=ecfg.seeds)  # fmt: skip

@@ -63,6 +63,9 @@ class OffPolicyLearner:
         obs_dim: D_obs per agent. action_spec: unbatched ``("agents", "action")`` spec (N, 2).
         centralised: critics read every agent's (o, a) (MASAC) or only their own (ISAC).
         team_critic: one shared critic trained on the team-mean reward.
+        device: where the networks, the loss module (targets, log-alpha), the optimiser states
+            and the replay storage live; the networks are initialised on the CPU first, so every
+            device starts from the same weights.
         Remaining arguments: see :class:`uwmarl.rl.config.AlgorithmConfig`.
     """
 
@@ -90,6 +93,7 @@ class OffPolicyLearner:
         grad_clip: float | None,
         reward_scale: float,
         loss_function: str,
+        device: torch.device | str = "cpu",
     ) -> None:
         if batch_size > buffer_size:
             raise ConfigError(
@@ -101,7 +105,9 @@ class OffPolicyLearner:
         if updates_per_frame < 0:
             raise ConfigError(f"algorithm.updates_per_frame={updates_per_frame} must be >= 0")
         self.n_agents = n_agents
-        self.action_spec = action_spec
+        self.device = device = torch.device(device)
+        # the action bounds parametrise the actor's distribution: on the device from the start
+        self.action_spec = action_spec = action_spec.to(device)
         self.actor = make_actor(obs_dim=obs_dim, action_spec=action_spec, n_agents=n_agents,
                                 share_params=share_actor_params, hidden=hidden, depth=depth)
         self.qvalue = make_qvalue(obs_dim=obs_dim, act_dim=action_spec.shape[-1],
@@ -123,6 +129,7 @@ class OffPolicyLearner:
         self.loss.set_keys(state_action_value=Q_VALUE, action=ACTION, reward=REWARD, done=DONE,
                            terminated=TERMINATED)  # fmt: skip
         self.loss.make_value_estimator(ValueEstimators.TD0, gamma=gamma)
+        self.loss.to(device)  # networks, targets, log-alpha (shared with self.actor)
         self.target_updater = SoftUpdate(self.loss, tau=tau)
         self.optimisers = {
             "actor": torch.optim.Adam(self.loss.actor_network_params.values(True, True), lr=lr),
@@ -131,7 +138,7 @@ class OffPolicyLearner:
         if alpha_auto:
             self.optimisers["alpha"] = torch.optim.Adam([self.loss.log_alpha], lr=lr)
         self.buffer = TensorDictReplayBuffer(
-            storage=LazyTensorStorage(buffer_size), batch_size=batch_size
+            storage=LazyTensorStorage(buffer_size, device=device), batch_size=batch_size
         )
         self.batch_size = batch_size
         self.updates_per_frame = updates_per_frame
@@ -155,7 +162,8 @@ class OffPolicyLearner:
             if self.warmup_policy is not None:
                 return self.warmup_policy(td)
             shape = (*td.batch_size, self.n_agents, self.action_spec.shape[-1])
-            td.set(ACTION, torch.rand(shape) * 2.0 - 1.0)  # global RNG: checkpointed
+            # global RNG (the CUDA one on a CUDA device): checkpointed
+            td.set(ACTION, torch.rand(shape, device=self.device) * 2.0 - 1.0)
             return td
         return self.actor(td)
 
@@ -245,7 +253,8 @@ def load_buffer_state(buffer: TensorDictReplayBuffer, state: dict) -> None:
         buffer.load_state_dict(state)
         return
     if state["len"]:
-        buffer.storage.set(torch.arange(state["len"]), state["rows"])
+        rows = state["rows"].to(buffer.storage.device)
+        buffer.storage.set(torch.arange(state["len"]), rows)
     buffer._writer.load_state_dict(state["writer"])
 
 

@@ -115,7 +115,8 @@ class EpisodeStats:
         self._zero(mask)
 
     def add_batch(self, batch: TensorDictBase) -> None:
-        """A collector batch (B, T): every step in order."""
+        """A collector batch (B, T), on any device: every step in order (summed on the CPU)."""
+        batch = batch.cpu()
         for t in range(batch.shape[1]):
             self.step(batch[:, t])
 

@@ -17,7 +17,7 @@ from uwmarl.utils import ConfigError
 
 @dataclass(frozen=True)
 class AlgorithmSpec:
-    """``factory(params, obs_dim=, action_spec=, n_agents=)`` builds the learner."""
+    """``factory(params, obs_dim=, action_spec=, n_agents=, device=)`` builds the learner."""
 
     factory: Callable
     single_agent: bool
@@ -61,7 +61,9 @@ def resolve_n_agents(name: str, algo_n_agents: int | None, env_n_agents: int) ->
     return n
 
 
-def build_learner(params, *, obs_dim: int, action_spec, n_agents: int):
-    """Learner of the registered algorithm ``params.name`` for the given spec sizes."""
+def build_learner(params, *, obs_dim: int, action_spec, n_agents: int, device="cpu"):
+    """Learner of the registered algorithm ``params.name`` for the given spec sizes, its
+    networks, loss and optimisers on ``device``."""
     spec = algorithm_spec(params.name)
-    return spec.factory(params, obs_dim=obs_dim, action_spec=action_spec, n_agents=n_agents)
+    return spec.factory(params, obs_dim=obs_dim, action_spec=action_spec, n_agents=n_agents,
+                        device=device)

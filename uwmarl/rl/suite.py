@@ -201,9 +201,10 @@ class PolicyUnderTest:
     obs_near_m: float | None = None  # a checkpoint's observation layout (``None``: the env's)
 
 
-def checkpoint_policy_under_test(path) -> PolicyUnderTest:
-    """A training checkpoint's deterministic actor, with its AUV count and action space."""
-    state = load_checkpoint(path)
+def checkpoint_policy_under_test(path, device: torch.device | str = "cpu") -> PolicyUnderTest:
+    """A training checkpoint's deterministic actor on ``device`` (the checkpoint, written on any
+    device, is mapped there), with its AUV count and action space."""
+    state = load_checkpoint(path, device=device)
     trained = state["env"]
     n, k = trained["n_agents"], len(trained["obstacles_m"])
     mode, scale = trained_action_space(state)
@@ -215,7 +216,8 @@ def checkpoint_policy_under_test(path) -> PolicyUnderTest:
     def make(env: AUVTrackingEnv):
         if "actor" not in cache:
             obs_dim, action_spec = spec_sizes(env)
-            learner = build_learner(algo, obs_dim=obs_dim, action_spec=action_spec, n_agents=n)
+            learner = build_learner(algo, obs_dim=obs_dim, action_spec=action_spec, n_agents=n,
+                                    device=device)  # fmt: skip
             learner.loss.load_state_dict(state["learner"]["loss"])
             cache["actor"] = learner.actor
         return cache["actor"]
@@ -230,11 +232,11 @@ def reference_policy_under_test(name: str, n_agents: int) -> PolicyUnderTest:
     return PolicyUnderTest(name, n_agents, lambda env: REFERENCE_POLICIES[name](env, 0))
 
 
-def policy_env(policy: PolicyUnderTest, env_cfg: EnvConfig, num_envs: int,
-               seed: int = 0) -> AUVTrackingEnv:
-    """The evaluation env of ``env_cfg`` for ``policy``: its AUV count, observation layout and
-    action space, no respawns. ConfigError if a checkpoint's obstacle count does not fit
-    ``env_cfg``."""
+def policy_env(policy: PolicyUnderTest, env_cfg: EnvConfig, num_envs: int, seed: int = 0,
+               device: torch.device | str = "cpu") -> AUVTrackingEnv:
+    """The evaluation env of ``env_cfg`` for ``policy`` on ``device`` (a checkpoint's actor must
+    have been built for the same device): its AUV count, observation layout and action space,
+    no respawns. ConfigError if a checkpoint's obstacle count does not fit ``env_cfg``."""
     if policy.n_obstacles is not None and len(env_cfg.obstacles_m) != policy.n_obstacles:
         raise ConfigError(
             f"checkpoint {policy.source} was trained with {policy.n_obstacles} obstacles; "
@@ -246,7 +248,7 @@ def policy_env(policy: PolicyUnderTest, env_cfg: EnvConfig, num_envs: int,
     if not cfg.random_start and len(cfg.auv_starts_m) < policy.n_agents:
         raise ConfigError(f"env.auv_starts_m has {len(cfg.auv_starts_m)} starts; the policy "
                           f"has {policy.n_agents} AUVs")  # fmt: skip
-    return AUVTrackingEnv(cfg, num_envs=num_envs, seed=seed)
+    return AUVTrackingEnv(cfg, num_envs=num_envs, seed=seed, device=device)
 
 
 # ---------------------------------------------------------------------------------- running
@@ -265,11 +267,13 @@ TABLE = (
 )
 
 
-def run_scenario(policy: PolicyUnderTest, name: str, base: EnvConfig, s: SuiteConfig):
-    """Per-episode metric rows of ``policy`` on scenario ``name`` and the first rollout."""
+def run_scenario(policy: PolicyUnderTest, name: str, base: EnvConfig, s: SuiteConfig,
+                 device: torch.device | str = "cpu"):
+    """Per-episode metric rows of ``policy`` on scenario ``name`` (envs on ``device``) and the
+    first rollout."""
     rows, first = [], None
     for batch in SCENARIOS[name](base, s):
-        env = policy_env(policy, batch.env, batch.episodes, batch.seed)
+        env = policy_env(policy, batch.env, batch.episodes, batch.seed, device=device)
         horizon = s.horizon or batch.env.max_steps
         r, td = episode_rows(env, policy.make(env), horizon=horizon, seed=batch.seed)
         rows += r
@@ -277,8 +281,9 @@ def run_scenario(policy: PolicyUnderTest, name: str, base: EnvConfig, s: SuiteCo
     return rows, first
 
 
-def run_suite(policy: PolicyUnderTest, base: EnvConfig, s: SuiteConfig, *, log=None):
-    """Run every scenario of ``s``: ``(summary rows, flat dict, first rollouts)``.
+def run_suite(policy: PolicyUnderTest, base: EnvConfig, s: SuiteConfig, *, log=None,
+              device: torch.device | str = "cpu"):
+    """Run every scenario of ``s`` on ``device``: ``(summary rows, flat dict, first rollouts)``.
 
     A summary row holds the scenario, policy, AUV count, episodes and each metric's mean and
     ``<metric>_ci95``; the flat dict keys them ``<scenario>/<metric>``.
@@ -287,7 +292,7 @@ def run_suite(policy: PolicyUnderTest, base: EnvConfig, s: SuiteConfig, *, log=N
     torch.manual_seed(s.seed)
     out_rows, flat, rollouts = [], {}, {}
     for name in s.scenarios:
-        rows, first = run_scenario(policy, name, base, s)
+        rows, first = run_scenario(policy, name, base, s, device=device)
         row = {"scenario": name, "policy": policy.label, "n_agents": policy.n_agents,
                **summarise(rows), **ci95(rows)}  # fmt: skip
         row = {k: (None if isinstance(v, float) and v != v else v) for k, v in row.items()}
@@ -343,28 +348,30 @@ def markdown_table(rows: list[dict]) -> str:
 # ---------------------------------------------------------------------------------- reports
 
 
-def named_policy_under_test(name: str, checkpoint: str | None, n_agents: int) -> PolicyUnderTest:
-    """``policy=<name>`` (``checkpoint`` with ``checkpoint=PATH``, or a reference policy) as a
-    policy to evaluate; ConfigError naming the key otherwise."""
+def named_policy_under_test(name: str, checkpoint: str | None, n_agents: int,
+                            device: torch.device | str = "cpu") -> PolicyUnderTest:
+    """``policy=<name>`` (``checkpoint`` with ``checkpoint=PATH``, its actor on ``device``, or a
+    reference policy) as a policy to evaluate; ConfigError naming the key otherwise."""
     if name == "checkpoint":
         if not checkpoint:
             raise ConfigError("checkpoint= is required with policy=checkpoint "
                               f"(or policy={'|'.join(REFERENCE_POLICIES)})")  # fmt: skip
-        return checkpoint_policy_under_test(checkpoint)
+        return checkpoint_policy_under_test(checkpoint, device=device)
     if name in REFERENCE_POLICIES:
         return reference_policy_under_test(name, n_agents)
     raise ConfigError(f"policy={name!r}: use checkpoint, {', '.join(REFERENCE_POLICIES)}")
 
 
 def suite_report(policy: PolicyUnderTest, env_cfg: EnvConfig, s: SuiteConfig, out,
-                 log=print) -> str:
-    """Every scenario of the suite for one policy, written into the folder ``out``: ``suite.md``
-    (the table, also returned), ``suite.json`` (flat), ``suite_rows.json``,
-    ``trajectory_<scenario>.png`` and its episode ``trajectory_<scenario>.npz``."""
+                 log=print, device: torch.device | str = "cpu") -> str:
+    """Every scenario of the suite for one policy (envs on ``device``, the policy's), written
+    into the folder ``out``: ``suite.md`` (the table, also returned), ``suite.json`` (flat),
+    ``suite_rows.json``, ``trajectory_<scenario>.png`` and its episode
+    ``trajectory_<scenario>.npz``."""
     from uwmarl.envs.render import episode_from_rollout, render_episode, save_episode
     from uwmarl.utils.io import atomic_write_json, atomic_write_text
 
-    rows, flat, rollouts = run_suite(policy, env_cfg, s, log=log)
+    rows, flat, rollouts = run_suite(policy, env_cfg, s, log=log, device=device)
     meta = {"suite": s.name, "policy": policy.label, "source": policy.source,
             "n_agents": policy.n_agents, "seed": s.seed}  # fmt: skip
     atomic_write_json(out / "suite.json", {**meta, **flat})
@@ -377,16 +384,18 @@ def suite_report(policy: PolicyUnderTest, env_cfg: EnvConfig, s: SuiteConfig, ou
     return table
 
 
-def seeds_report(paths: list[str], env_cfg: EnvConfig, s: SuiteConfig, out, log=print) -> str:
-    """The suite for one checkpoint per training seed: every seed's rows and, per scenario, the
-    mean and 95 % CI over seeds (``suite_rows.json``, ``suite.md``, the table returned)."""
+def seeds_report(paths: list[str], env_cfg: EnvConfig, s: SuiteConfig, out, log=print,
+                 device: torch.device | str = "cpu") -> str:
+    """The suite for one checkpoint per training seed (actors and envs on ``device``): every
+    seed's rows and, per scenario, the mean and 95 % CI over seeds (``suite_rows.json``,
+    ``suite.md``, the table returned)."""
     from uwmarl.utils.io import atomic_write_json, atomic_write_text
 
     per_seed = []
     for i, path in enumerate(paths):
-        pol = checkpoint_policy_under_test(path)
+        pol = checkpoint_policy_under_test(path, device=device)
         log(f"-- {path}")
-        rows, _, _ = run_suite(pol, env_cfg, s, log=log)
+        rows, _, _ = run_suite(pol, env_cfg, s, log=log, device=device)
         for r in rows:
             r["policy"] = f"{pol.label} #{i}"
         per_seed.append(rows)

@@ -2,10 +2,12 @@
 
 One epoch = ``num_envs * steps_per_epoch`` env frames. Each epoch reseeds the env's generator from
 (seed, epoch) and starts fresh episodes, so the state at an epoch boundary is fully described by the
-checkpoint (learner, buffer, counters, torch RNG) and ``resume`` continues bit-for-bit as an
-uninterrupted run would (the env keeps its simulator state on the object, not in a tensordict, so
-a mid-episode restart point would need the env's internals). With ``steps_per_epoch`` equal to
-the env's ``max_steps`` an epoch holds exactly one episode per env unless some terminate early.
+checkpoint (learner, buffer, counters, torch RNG, and the CUDA RNG on a CUDA device) and ``resume``
+continues bit-for-bit as an uninterrupted run would on the same device (the env keeps its
+simulator state on the object, not in a tensordict, so a mid-episode restart point would need the
+env's internals). With ``steps_per_epoch`` equal to the env's ``max_steps`` an epoch holds exactly
+one episode per env unless some terminate early. The envs, the collector and the learner run on
+the ``device`` given to :func:`train` (resolved once by the entry point).
 
 After every epoch: ``history.json`` (one row per epoch: ``train/...``, ``eval/...``, ``loss/...``,
 ``time/...``), TensorBoard scalars, and ``checkpoint.pt`` (atomic, checksummed). A non-finite loss
@@ -35,6 +37,7 @@ from uwmarl.rl.evaluate import WARMUP, eval_env_config, run_episodes
 from uwmarl.rl.metrics import EpisodeStats, summarise
 from uwmarl.rl.registry import algorithm_spec, build_learner, resolve_n_agents
 from uwmarl.utils import ConfigError, TrainingDiverged, atomic_torch_save, atomic_write_json
+from uwmarl.utils.device import set_rng_state
 
 
 def epoch_seed(seed: int, epoch: int) -> int:
@@ -74,26 +77,27 @@ def set_warmup(learner, env: AUVTrackingEnv, *, name: str, noise: float, algorit
     learner.warmup_policy = make(env, noise)
 
 
-def resume_from(learner, path, *, algo_dict: dict, env_cfg, n_agents: int,
-                epochs: int) -> tuple[list[dict], int]:
-    """Load checkpoint ``path`` into ``learner`` and the torch RNG after checking that it continues
-    this run; returns (history rows, epochs done)."""
-    state = load_checkpoint(path, algorithm=algo_dict["name"])
+def resume_from(learner, path, *, algo_dict: dict, env_cfg, n_agents: int, epochs: int,
+                device: torch.device | str = "cpu") -> tuple[list[dict], int]:
+    """Load checkpoint ``path`` (mapped to ``device``) into ``learner`` and the torch RNG after
+    checking that it continues this run; returns (history rows, epochs done)."""
+    state = load_checkpoint(path, algorithm=algo_dict["name"], device=device)
     check_resumable(state, path, algo_dict=algo_dict, env_cfg=env_cfg, n_agents=n_agents,
                     epochs=epochs)  # fmt: skip
     learner.load_state_dict(state["learner"])
-    torch.set_rng_state(state["rng"]["torch"])
+    set_rng_state(state["rng"], device)
     return list(state["history"]), state["epoch"]
 
 
 def collect_and_learn(env: AUVTrackingEnv, learner, stats: EpisodeStats, *, frames: int,
                       frames_per_batch: int, epoch: int, ckpt: Path, bar=None) -> dict:
     """One epoch of TorchRL ``Collector`` batches, each stored and learned from; returns the
-    epoch's mean losses and its ``time/...`` entries. A non-finite loss raises
+    epoch's mean losses and its ``time/...`` entries. The collector steps the env on its own
+    device (where the learner's networks are). A non-finite loss raises
     :class:`TrainingDiverged` naming the epoch and the last good checkpoint."""
     updates0 = learner.updates
     collector = Collector(env, learner.behaviour, frames_per_batch=frames_per_batch,
-                          total_frames=frames)  # fmt: skip
+                          total_frames=frames, env_device=env.device)  # fmt: skip
     t_collect = t_learn = 0.0
     losses: dict[str, float] = {}
     n_loss = 0
@@ -170,20 +174,26 @@ def train(
     resume: str | Path | None = None,
     logger=None,
     progress: bool = False,
+    device: torch.device | str = "cpu",
 ) -> dict:
     """Train ``algorithm`` (an ``AlgorithmConfig``) on ``env_cfg`` (an ``EnvConfig`` whose
     ``n_agents`` is already the run's); returns the last history row.
+
+    ``device``: where the envs, the collector, the learner (networks, optimisers, replay
+    storage) and the evaluation envs run; episode statistics are summed on the CPU.
 
     ``logger``: a TorchRL logger (``log_scalar``) or ``None``. Writes ``checkpoint.pt`` and
     ``history.json`` into ``out_dir`` after every epoch.
     """
     out, ckpt = Path(out_dir), Path(out_dir) / CHECKPOINT
     check_schedule(epochs=epochs, steps_per_epoch=steps_per_epoch, steps_per_batch=steps_per_batch)
+    device = torch.device(device)
     torch.manual_seed(seed)
-    env = AUVTrackingEnv(env_cfg, num_envs=num_envs, seed=epoch_seed(seed, 0))
+    env = AUVTrackingEnv(env_cfg, num_envs=num_envs, seed=epoch_seed(seed, 0), device=device)
     obs_dim, action_spec = spec_sizes(env)
     n = env.n_agents
-    learner = build_learner(algorithm, obs_dim=obs_dim, action_spec=action_spec, n_agents=n)
+    learner = build_learner(algorithm, obs_dim=obs_dim, action_spec=action_spec, n_agents=n,
+                            device=device)  # fmt: skip
     set_warmup(learner, env, name=warmup_policy, noise=warmup_noise, algorithm=algorithm.name,
                action_mode=env_cfg.action_mode)  # fmt: skip
     algo_dict, env_dict = dataclasses.asdict(algorithm), dataclasses.asdict(env_cfg)
@@ -191,12 +201,13 @@ def train(
     start = 0
     if resume is not None:
         history, start = resume_from(learner, resume, algo_dict=algo_dict, env_cfg=env_cfg,
-                                     n_agents=n, epochs=epochs)  # fmt: skip
+                                     n_agents=n, epochs=epochs, device=device)  # fmt: skip
     eval_env = None
     if eval_every:
         eval_env = AUVTrackingEnv(eval_env_config(env_cfg, n_agents=n,
                                                   action_mode=env_cfg.action_mode),
-                                  num_envs=eval_episodes, seed=eval_seed)  # fmt: skip
+                                  num_envs=eval_episodes, seed=eval_seed,
+                                  device=device)  # fmt: skip
     frames_per_epoch = num_envs * steps_per_epoch
     bar = None
     if progress:
@@ -222,7 +233,8 @@ def train(
                                       seed=eval_seed, logger=logger, figure=figure))  # fmt: skip
         history.append(row)
         atomic_torch_save(checkpoint_state(learner, algorithm=algo_dict, env=env_dict,
-                                           epoch=epoch + 1, history=history), ckpt)  # fmt: skip
+                                           epoch=epoch + 1, history=history, device=device),
+                          ckpt)  # fmt: skip
         atomic_write_json(out / "history.json", history)
         log_row(logger, row, learner.frames)
         if bar is not None:
@@ -248,10 +260,10 @@ def _flat_hparams(d: dict, prefix: str = "") -> dict:
 
 
 def train_run(algorithm, env_cfg, train_cfg, eval_cfg, *, seed: int, out_dir,
-              resume=None) -> dict:
-    """A logged training run in ``out_dir``, as ``uwmarl-train`` and the pipeline's policy stage
-    make it: ``run.json`` (algorithm, seed, flat hyper-parameters), TensorBoard under ``tb/``,
-    ``checkpoint.pt`` / ``history.json`` after every epoch, ``metrics.json`` at the end.
+              resume=None, device: torch.device | str = "cpu") -> dict:
+    """A logged training run in ``out_dir`` on ``device``, as ``uwmarl-train`` and the pipeline's
+    policy stage make it: ``run.json`` (algorithm, seed, flat hyper-parameters), TensorBoard under
+    ``tb/``, ``checkpoint.pt`` / ``history.json`` after every epoch, ``metrics.json`` at the end.
     Returns the metrics (the last history row)."""
     from torchrl.record.loggers import TensorboardLogger
 
@@ -269,7 +281,7 @@ def train_run(algorithm, env_cfg, train_cfg, eval_cfg, *, seed: int, out_dir,
     atomic_write_json(out / "run.json", {"algorithm": algorithm.name, "seed": int(seed),
                                          "resume": resume, "hparams": hp})  # fmt: skip
     row = train(algorithm=algorithm, env_cfg=env_cfg, seed=int(seed), out_dir=out, resume=resume,
-                logger=logger, **loop_arguments(train_cfg, eval_cfg))  # fmt: skip
+                logger=logger, device=device, **loop_arguments(train_cfg, eval_cfg))  # fmt: skip
     metrics = {"algorithm": algorithm.name, "seed": int(seed), **row}
     atomic_write_json(out / "metrics.json", metrics)
     return metrics

@@ -24,18 +24,22 @@ from uwmarl.rl.registry import register_algorithm
 
 
 @register_algorithm("masac", doc="decentralised actors, centralised twin critics (eqs 36-42)")
-def build_masac(params, *, obs_dim: int, action_spec, n_agents: int) -> OffPolicyLearner:
+def build_masac(params, *, obs_dim: int, action_spec, n_agents: int,
+                device="cpu") -> OffPolicyLearner:
     return OffPolicyLearner(obs_dim=obs_dim, action_spec=action_spec, n_agents=n_agents,
-                            centralised=params.centralised_critic, **off_policy_kwargs(params))
+                            centralised=params.centralised_critic, device=device,
+                            **off_policy_kwargs(params))
 
 
 @register_algorithm("isac", doc="decentralised actors and decentralised critics")
-def build_isac(params, *, obs_dim: int, action_spec, n_agents: int) -> OffPolicyLearner:
+def build_isac(params, *, obs_dim: int, action_spec, n_agents: int,
+               device="cpu") -> OffPolicyLearner:
     return OffPolicyLearner(obs_dim=obs_dim, action_spec=action_spec, n_agents=n_agents,
-                            centralised=False, **off_policy_kwargs(params))
+                            centralised=False, device=device, **off_policy_kwargs(params))
 
 
 @register_algorithm("sac", single_agent=True, doc="soft actor-critic, one AUV")
-def build_sac(params, *, obs_dim: int, action_spec, n_agents: int) -> OffPolicyLearner:
+def build_sac(params, *, obs_dim: int, action_spec, n_agents: int,
+              device="cpu") -> OffPolicyLearner:
     return OffPolicyLearner(obs_dim=obs_dim, action_spec=action_spec, n_agents=n_agents,
-                            centralised=False, **off_policy_kwargs(params))
+                            centralised=False, device=device, **off_policy_kwargs(params))

@@ -45,10 +45,14 @@ class PPOLearner:
         critic_coef: float,
         grad_clip: float | None,
         reward_scale: float,
+        device: torch.device | str = "cpu",
     ) -> None:
         if ppo_epochs < 1:
             raise ConfigError(f"algorithm.ppo_epochs={ppo_epochs} must be >= 1")
         self.n_agents = n_agents
+        # built on the CPU (the same initial weights on every device), then moved to ``device``
+        self.device = device = torch.device(device)
+        action_spec = action_spec.to(device)  # its bounds parametrise the actor's distribution
         self.actor = make_actor(obs_dim=obs_dim, action_spec=action_spec, n_agents=n_agents,
                                 share_params=share_actor_params, hidden=hidden, depth=depth)
         self.critic = make_value(obs_dim=obs_dim, n_agents=n_agents, centralised=centralised,
@@ -61,6 +65,7 @@ class PPOLearner:
                            advantage=("agents", "advantage"),
                            value_target=("agents", "value_target"))  # fmt: skip
         self.loss.make_value_estimator(ValueEstimators.GAE, gamma=gamma, lmbda=gae_lambda)
+        self.loss.to(device)
         self.optimisers = {"ppo": torch.optim.Adam(self.loss.parameters(), lr=lr)}
         self.ppo_epochs = ppo_epochs
         self.batch_size = batch_size
@@ -91,7 +96,7 @@ class PPOLearner:
         count = 0
         opt = self.optimisers["ppo"]
         for _ in range(self.ppo_epochs):
-            perm = torch.randperm(n)  # global RNG: checkpointed
+            perm = torch.randperm(n).to(self.device)  # global CPU RNG: checkpointed
             for start in range(0, n - mb + 1, mb):
                 out = self.losses(flat[perm[start:start + mb]])
                 check_finite({f"loss/{k[5:]}": v for k, v in out.items()},
@@ -121,9 +126,9 @@ class PPOLearner:
 
 
 @register_algorithm("ppo", single_agent=True, off_policy=False, doc="clipped PPO with GAE, one AUV")
-def build_ppo(params, *, obs_dim: int, action_spec, n_agents: int) -> PPOLearner:
+def build_ppo(params, *, obs_dim: int, action_spec, n_agents: int, device="cpu") -> PPOLearner:
     return PPOLearner(
-        obs_dim=obs_dim, action_spec=action_spec, n_agents=n_agents,
+        obs_dim=obs_dim, action_spec=action_spec, n_agents=n_agents, device=device,
         centralised=params.centralised_critic, share_actor_params=params.share_actor_params,
         hidden=params.hidden, depth=params.depth, lr=params.lr, gamma=params.gamma,
         gae_lambda=params.gae_lambda, clip_epsilon=params.clip_epsilon,
