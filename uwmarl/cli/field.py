@@ -24,13 +24,16 @@ from uwmarl.config import to_object
 from uwmarl.localization.layout import check_site, sensor_positions
 from uwmarl.physics import FieldTable, hed_field
 from uwmarl.utils import ConfigError
+from uwmarl.utils.device import resolve_device
 from uwmarl.utils.io import atomic_write_bytes, atomic_write_json
 
 TRACK_OFFSET_M = 50.0
 
 
-def field_profile(phys, data, n_sources: int) -> dict:
-    """Field at the sensors for ``n_sources`` target positions along x (plain arguments)."""
+def field_profile(phys, data, n_sources: int, device="cpu") -> dict:
+    """Field at the sensors for ``n_sources`` target positions along x (plain arguments): the
+    table is queried with positions on ``device`` (it computes on the CPU and answers on the
+    caller's device; the timing includes the transfers), the results come back as NumPy."""
     if n_sources < 2:
         raise ConfigError(f"field.n_sources must be >= 2, got {n_sources}")
     x0, x1, y0, y1 = check_site(data.site_m)
@@ -43,7 +46,7 @@ def field_profile(phys, data, n_sources: int) -> dict:
     diag = float(np.hypot(x1 - x0, y1 - y0))
     t0 = time.perf_counter()
     table = FieldTable(rec, source_depth=phys.source_depth_m, r_max=1.05 * diag, **kw)
-    e = table(xy, moment=phys.moment_am, heading=phys.heading_rad)
+    e = table(xy.to(device), moment=phys.moment_am, heading=phys.heading_rad).cpu()
     t_fast = time.perf_counter() - t0
     pick = torch.linspace(0, n_sources - 1, 5).round().long()
     src = torch.cat([xy[pick], torch.full((len(pick), 1), phys.source_depth_m,
@@ -82,8 +85,9 @@ def profile_png(res: dict) -> bytes:
 
 
 def task(cfg: DictConfig) -> None:
+    device = resolve_device(cfg.device)
     phys, data, fcfg = to_object(cfg.physics), to_object(cfg.data), to_object(cfg.field)
-    res = field_profile(phys, data, fcfg.n_sources)
+    res = field_profile(phys, data, fcfg.n_sources, device)
     out = run_dir()
     buf = io.BytesIO()
     np.savez_compressed(buf, target_x_m=res["xs"], sensors_m=res["rec"], field_v_per_m=res["field"])

@@ -12,23 +12,24 @@ from omegaconf import DictConfig
 
 from uwmarl.cli._hydra import cli, run_dir
 from uwmarl.config import to_object
+from uwmarl.utils.device import resolve_device
 from uwmarl.utils.errors import ConfigError
 from uwmarl.utils.io import atomic_write_json
 
 
-def _train(loc, plan, seed: int) -> dict:
+def _train(loc, plan, seed: int, device) -> dict:
     from uwmarl.localization.experiment import train_from_config
 
-    return train_from_config(loc, plan, seed=seed, out_dir=run_dir())
+    return train_from_config(loc, plan, seed=seed, out_dir=run_dir(), device=device)
 
 
-def _eval(loc, plan, seed: int) -> dict:
+def _eval(loc, plan, seed: int, device) -> dict:
     from uwmarl.localization.experiment import eval_run
 
     return eval_run(plan, checkpoint=loc.checkpoint, name=loc.name,
                     eval_batch_size=loc.eval_batch_size, n_inversion=loc.n_inversion,
                     n_crlb=loc.n_crlb, n_refine=loc.n_refine, refine_iters=loc.refine_iters,
-                    allow_physics_mismatch=loc.allow_physics_mismatch)
+                    allow_physics_mismatch=loc.allow_physics_mismatch, device=device)
 
 
 MODES = {"train": _train, "eval": _eval}
@@ -37,6 +38,7 @@ MODES = {"train": _train, "eval": _eval}
 def task(cfg: DictConfig) -> None:
     from uwmarl.localization.experiment import DataPlan
 
+    device = resolve_device(cfg.device)
     loc = to_object(cfg.localizer)
     if loc.num_threads > 0:
         import torch
@@ -52,7 +54,7 @@ def task(cfg: DictConfig) -> None:
     if loc.mode not in MODES:
         raise ConfigError(f"unknown mode '{loc.mode}'; choose from {sorted([*MODES, 'figures'])}")
     plan = DataPlan.from_config(to_object(cfg.data), to_object(cfg.physics))
-    metrics = MODES[loc.mode](loc, plan, int(cfg.seed))
+    metrics = MODES[loc.mode](loc, plan, int(cfg.seed), device)
     atomic_write_json(run_dir() / "metrics.json", metrics)
     for k, v in metrics.items():
         print(f"{k}: {v:.6g}" if isinstance(v, float) else f"{k}: {v}")

@@ -30,11 +30,13 @@ from omegaconf import DictConfig
 from uwmarl.cli._hydra import cli, run_dir
 from uwmarl.config import to_object
 from uwmarl.fusion.config import PipelineConfig  # noqa: F401 - registers the pipeline schema
+from uwmarl.utils.device import resolve_device
 
 
 def task(cfg: DictConfig) -> None:
     from uwmarl.fusion.pipeline import run_fusion
 
+    device = resolve_device(cfg.device)
     pipe = to_object(cfg.pipeline)
     torch.set_num_threads(pipe.threads)
     run_fusion(pipe=pipe, suite=to_object(cfg.suite), loc=to_object(cfg.localizer),
@@ -42,7 +44,7 @@ def task(cfg: DictConfig) -> None:
                algorithm=to_object(cfg.algorithm), env=to_object(cfg.env),
                train=to_object(cfg.train), evaluation=to_object(cfg.eval),
                eval_env=to_object(cfg.pipeline_eval_env), seed=int(cfg.seed), out=run_dir(),
-               log=print)  # fmt: skip
+               log=print, device=device)  # fmt: skip
 
 
 main = cli(task, config_name="uwmarl_pipeline")

@@ -9,7 +9,8 @@
    sensors, eq 16 noise, the network's estimate every ``pipeline.refresh_every`` steps), next to
    the same policy on the true position and the heuristic tracker on both.
 
-Every function takes config objects (dataclasses), never a ``DictConfig``.
+Every function takes config objects (dataclasses), never a ``DictConfig``, and the resolved
+``device`` (a :class:`torch.device`) as a plain argument.
 """
 
 from __future__ import annotations
@@ -29,9 +30,10 @@ VARIANTS = (("fused", "pol", "fused"), ("truth", "pol", "truth"),
             ("heuristic_fused", "heuristic", "fused"), ("heuristic_truth", "heuristic", "truth"))
 
 
-def train_localizer(pipe, loc, data, physics, *, seed: int, out: Path) -> tuple[str, dict]:
-    """Train the stage-1 localizer into ``out`` (or reuse ``pipe.localizer_checkpoint``);
-    (checkpoint path, metrics)."""
+def train_localizer(pipe, loc, data, physics, *, seed: int, out: Path,
+                    device="cpu") -> tuple[str, dict]:
+    """Train the stage-1 localizer into ``out`` on ``device`` (or reuse
+    ``pipe.localizer_checkpoint``); (checkpoint path, metrics)."""
     if pipe.localizer_checkpoint:
         return str(pipe.localizer_checkpoint), {}
     from uwmarl.localization.experiment import DataPlan, train_from_config
@@ -41,19 +43,20 @@ def train_localizer(pipe, loc, data, physics, *, seed: int, out: Path) -> tuple[
     if pipe.localizer_n_train is not None:
         data = dataclasses.replace(data, n_train=pipe.localizer_n_train)
     plan = DataPlan.from_config(data, physics)
-    metrics = train_from_config(loc, plan, seed=seed, out_dir=out)
+    metrics = train_from_config(loc, plan, seed=seed, out_dir=out, device=device)
     atomic_write_json(out / "metrics.json", metrics)
     return str(out / "checkpoints" / "best.pt"), metrics
 
 
-def train_policy(pipe, algorithm, env, train, evaluation, *, seed: int, out: Path) -> str:
-    """Train the stage-2 policy into ``out`` (or reuse ``pipe.policy_checkpoint``); the
-    checkpoint path. The run folder is the one ``uwmarl-train`` writes."""
+def train_policy(pipe, algorithm, env, train, evaluation, *, seed: int, out: Path,
+                 device="cpu") -> str:
+    """Train the stage-2 policy into ``out`` on ``device`` (or reuse ``pipe.policy_checkpoint``);
+    the checkpoint path. The run folder is the one ``uwmarl-train`` writes."""
     if pipe.policy_checkpoint:
         return str(pipe.policy_checkpoint)
     from uwmarl.rl.train import train_run
 
-    train_run(algorithm, env, train, evaluation, seed=seed, out_dir=out)
+    train_run(algorithm, env, train, evaluation, seed=seed, out_dir=out, device=device)
     return str(out / "checkpoint.pt")
 
 
@@ -81,8 +84,10 @@ def fused_env_config(base: EnvConfig, data, physics, *, refresh_every: int,
 
 
 def run_fusion(*, pipe, suite, loc, data, physics, algorithm, env, train, evaluation,
-               eval_env: EnvConfig, seed: int, out: Path, log=print) -> dict:
-    """Algorithm 1 into the run folder ``out``; returns the flat metrics.
+               eval_env: EnvConfig, seed: int, out: Path, log=print, device="cpu") -> dict:
+    """Algorithm 1 into the run folder ``out`` on ``device`` (both trainings, the suite's envs
+    and the policy; the localizer inside the fused env predicts on the CPU); returns the flat
+    metrics.
 
     Writes ``localizer/``, ``policy/``, ``suite.md``, ``metrics.json`` (``localizer/...`` and
     ``<variant>/<scenario>/<metric>`` for the :data:`VARIANTS`), and the fused Table I episode as
@@ -102,13 +107,13 @@ def run_fusion(*, pipe, suite, loc, data, physics, algorithm, env, train, evalua
         suite = dataclasses.replace(suite, horizon=pipe.suite_horizon)
     check_sites(eval_env, data)  # before any training
     loc_ckpt, loc_metrics = train_localizer(pipe, loc, data, physics, seed=seed,
-                                            out=out / "localizer")  # fmt: skip
+                                            out=out / "localizer", device=device)  # fmt: skip
     configs = {"fused": fused_env_config(eval_env, data, physics, refresh_every=pipe.refresh_every,
                                          checkpoint=loc_ckpt)}  # checks the sensors first
     configs["truth"] = dataclasses.replace(configs["fused"], source=eval_env.source)
     pol_ckpt = train_policy(pipe, algorithm, env, train, evaluation, seed=seed,
-                            out=out / "policy")  # fmt: skip
-    policies = {"pol": checkpoint_policy_under_test(pol_ckpt)}
+                            out=out / "policy", device=device)  # fmt: skip
+    policies = {"pol": checkpoint_policy_under_test(pol_ckpt, device=device)}
     policies["heuristic"] = reference_policy_under_test("heuristic", policies["pol"].n_agents)
     metrics = {"localizer_checkpoint": loc_ckpt, "policy_checkpoint": pol_ckpt,
                "refresh_every": pipe.refresh_every,
@@ -117,7 +122,8 @@ def run_fusion(*, pipe, suite, loc, data, physics, algorithm, env, train, evalua
     tables, fig = [], None
     for variant, who, source in VARIANTS:
         log(f"-- {variant}")
-        rows, flat, rollouts = run_suite(policies[who], configs[source], suite, log=log)
+        rows, flat, rollouts = run_suite(policies[who], configs[source], suite, log=log,
+                                         device=device)  # fmt: skip
         for r in rows:
             r["policy"] = f"{policies[who].label} ({'localizer' if source == 'fused' else 'truth'})"
         tables += rows

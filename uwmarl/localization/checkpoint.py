@@ -12,6 +12,7 @@ from __future__ import annotations
 import json
 from dataclasses import fields
 
+import torch
 from torch import nn
 
 from uwmarl.localization.dataset import DatasetSpec
@@ -58,14 +59,16 @@ def physics_mismatch(trained: dict, physics: dict) -> tuple[str, object, object]
     return None
 
 
-def read_localizer(path) -> tuple[dict, nn.Module]:
-    """(checkpoint dict, its network in eval mode) from ``path``; ConfigError naming the file if
-    it is missing, corrupt or not a localizer checkpoint."""
-    ckpt = load_artifact(path, CHECKPOINT_KIND)
+def read_localizer(path, device: torch.device | str = "cpu") -> tuple[dict, nn.Module]:
+    """(checkpoint dict, its network in eval mode on ``device``) from ``path`` (written on any
+    device, mapped to ``device``); ConfigError naming the file if it is missing, corrupt or not
+    a localizer checkpoint."""
+    ckpt = load_artifact(path, CHECKPOINT_KIND, map_location=device)
     grid = spec_from_checkpoint(ckpt).grid()
     model = build_model(ckpt["model"], input_shape=tuple(ckpt["input_shape"]),
                         n_classes=grid.n_classes, grid_shape=(grid.ny, grid.nx),
                         **ckpt["kwargs"])  # fmt: skip
+    model.to(device)
     model.load_state_dict(ckpt["state_dict"])
     model.eval()
     return ckpt, model

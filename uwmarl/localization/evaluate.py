@@ -15,11 +15,13 @@ from uwmarl.localization.layout import LabelGrid
 
 
 @torch.no_grad()
-def predict_logits(model: nn.Module, x: torch.Tensor, *, batch_size: int = 4096) -> torch.Tensor:
-    """Logits float32 ``(N, n_classes)`` for inputs ``(N, C, H, W)``, in eval mode."""
+def predict_logits(model: nn.Module, x: torch.Tensor, *, batch_size: int = 4096,
+                   device: torch.device | str = "cpu") -> torch.Tensor:
+    """Logits float32 ``(N, n_classes)`` on the CPU for inputs ``(N, C, H, W)``, in eval mode;
+    each batch goes to ``device``, the model's."""
     was_training = model.training
     model.eval()
-    out = torch.cat([model(xb) for xb in x.split(batch_size)])
+    out = torch.cat([model(xb.to(device)).cpu() for xb in x.split(batch_size)])
     model.train(was_training)
     return out
 
@@ -68,18 +70,23 @@ def classification_metrics(
 
 @torch.no_grad()
 def latency(model: nn.Module, x: torch.Tensor, *, batch_size: int, repeats: int,
-            best: bool = False) -> float:
+            best: bool = False, device: torch.device | str = "cpu") -> float:
     """Median (``best``: minimum) wall time (s) of one forward pass on ``batch_size`` inputs
-    taken from ``x``."""
+    taken from ``x``, on ``device`` (the model's; a CUDA pass is timed to its end)."""
     model.eval()
     xb = x[:batch_size]
     if xb.shape[0] < batch_size:  # tile a small test set up to the batch
         xb = xb.repeat((batch_size + xb.shape[0] - 1) // xb.shape[0], 1, 1, 1)[:batch_size]
+    device = torch.device(device)
+    xb = xb.to(device)
+    sync = torch.cuda.synchronize if device.type == "cuda" else (lambda: None)
     model(xb)  # warm-up (allocations, kernel selection)
+    sync()
     times = []
     for _ in range(repeats):
         t0 = time.perf_counter()
         model(xb)
+        sync()
         times.append(time.perf_counter() - t0)
     t = torch.tensor(times)
     return float(t.min() if best else t.median())

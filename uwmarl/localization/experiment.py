@@ -3,7 +3,8 @@
 :func:`train_run` generates (or loads) the three splits, trains with :func:`~.train.train`,
 reloads the best checkpoint and measures it on the test split with :func:`evaluate_model`;
 :func:`eval_run` does the last step for a saved checkpoint on freshly generated data. Both return
-the flat metrics that the entry point writes to ``metrics.json``.
+the flat metrics that the entry point writes to ``metrics.json``. The network trains and predicts
+on the ``device`` they are given; the data generation, the inversion and the CRLB stay on the CPU.
 """
 
 from __future__ import annotations
@@ -128,9 +129,11 @@ def train_run(
     seed: int,
     out_dir: Path,
     progress: bool = True,
+    device: torch.device | str = "cpu",
     **recipe: object,
 ) -> dict[str, float]:
-    """Train localizer ``name`` on ``plan``'s data; return test metrics of the best checkpoint.
+    """Train localizer ``name`` on ``plan``'s data on ``device``; return test metrics of the best
+    checkpoint.
 
     ``recipe``: the training keys of :func:`~.train.train`, :data:`~.train.RECIPE_KEYS`
     (``epochs``, ``batch_size``, ``lr``, ``adam_eps``, ``lr_schedule``, ``weight_decay``).
@@ -165,6 +168,7 @@ def train_run(
         checkpoint_meta=_meta(plan, name, model_kwargs),
         eval_batch_size=eval_batch_size,
         progress=progress,
+        device=device,
         **recipe,
     )
     train_s = time.perf_counter() - t1
@@ -182,12 +186,12 @@ def train_run(
     }
     metrics |= evaluate_model(model, plan, clean["test"], eval_batch_size=eval_batch_size,
                               n_inversion=n_inversion, n_crlb=n_crlb,
-                          n_refine=n_refine, refine_iters=refine_iters)
+                              n_refine=n_refine, refine_iters=refine_iters, device=device)
     return metrics
 
 
-def train_from_config(loc, plan: DataPlan, *, seed: int, out_dir: Path,
-                      progress: bool = True) -> dict[str, float]:
+def train_from_config(loc, plan: DataPlan, *, seed: int, out_dir: Path, progress: bool = True,
+                      device: torch.device | str = "cpu") -> dict[str, float]:
     """:func:`train_run` with the model and recipe of a ``LocalizerConfig`` (the entry points'
     one mapping from config to arguments)."""
     from uwmarl.localization.models import model_kwargs
@@ -196,7 +200,7 @@ def train_from_config(loc, plan: DataPlan, *, seed: int, out_dir: Path,
         plan, name=loc.name, model_kwargs=model_kwargs(loc.name, loc),
         eval_batch_size=loc.eval_batch_size, n_inversion=loc.n_inversion, n_crlb=loc.n_crlb,
         n_refine=loc.n_refine, refine_iters=loc.refine_iters,
-        seed=seed, out_dir=out_dir, progress=progress,
+        seed=seed, out_dir=out_dir, progress=progress, device=device,
         **{key: getattr(loc, key) for key in RECIPE_KEYS},
     )  # fmt: skip
 
@@ -213,15 +217,16 @@ def check_physics(path, trained: dict, plan: DataPlan) -> None:
 
 
 def load_localizer(path: str | None, plan: DataPlan, *, name: str | None,
-                    allow_physics_mismatch: bool = False) -> nn.Module:
-    """Rebuild a trained model from ``path`` and check it fits ``plan``'s data.
+                    allow_physics_mismatch: bool = False,
+                    device: torch.device | str = "cpu") -> nn.Module:
+    """Rebuild a trained model from ``path`` on ``device`` and check it fits ``plan``'s data.
 
     Raises ConfigError (naming the file) when it is missing or corrupt, was trained as another
     model than ``name`` (``None`` accepts any), or for another input shape or label grid.
     """
     if not path:
         raise ConfigError("mode=eval needs checkpoint=PATH (a run's checkpoints/best.pt)")
-    ckpt, model = read_localizer(path)
+    ckpt, model = read_localizer(path, device=device)
     if name is not None and ckpt["model"] != name:
         raise ConfigError(
             f"checkpoint {path} holds a '{ckpt['model']}' model, localizer is '{name}'"
@@ -254,15 +259,17 @@ def eval_run(
     n_crlb: int,
     progress: bool = True,
     allow_physics_mismatch: bool = False,
+    device: torch.device | str = "cpu",
 ) -> dict[str, float]:
-    """Evaluate a checkpoint on the test split that ``plan`` generates (any seed / noise)."""
-    model = load_localizer(checkpoint, plan, name=name,
-                            allow_physics_mismatch=allow_physics_mismatch)
+    """Evaluate a checkpoint (its network on ``device``) on the test split that ``plan``
+    generates (any seed / noise)."""
+    model = load_localizer(checkpoint, plan, name=name, device=device,
+                           allow_physics_mismatch=allow_physics_mismatch)
     test = plan.split("test", progress=progress)
     out = {"localizer": model.checkpoint_name, "checkpoint": str(checkpoint)}
     out |= evaluate_model(model, plan, test, eval_batch_size=eval_batch_size,
                           n_inversion=n_inversion, n_crlb=n_crlb,
-                          n_refine=n_refine, refine_iters=refine_iters)
+                          n_refine=n_refine, refine_iters=refine_iters, device=device)
     return out
 
 
@@ -285,19 +292,22 @@ def evaluate_model(
     n_refine: int = 0,
     refine_iters: int = 8,
     n_crlb: int,
+    device: torch.device | str = "cpu",
 ) -> dict[str, float]:
-    """Test metrics of ``model``; with ``n_crlb`` / ``n_inversion`` / ``n_refine`` > 0 also the
-    CRLB, the multi-start gradient inversion and the refinement of the network's estimate
-    (``refine_iters`` LM steps) on the first that many test samples, and RMSE / CRLB ratios."""
+    """Test metrics of ``model`` (on ``device``; the logits come back to the CPU); with
+    ``n_crlb`` / ``n_inversion`` / ``n_refine`` > 0 also the CRLB, the multi-start gradient
+    inversion and the refinement of the network's estimate (``refine_iters`` LM steps) on the
+    first that many test samples, and RMSE / CRLB ratios."""
     grid = plan.spec.grid()
     noisy = plan.noisy(test, "test")
     x = plan.inputs(noisy)
     t0 = time.perf_counter()
-    logits = predict_logits(model, x, batch_size=eval_batch_size)
+    logits = predict_logits(model, x, batch_size=eval_batch_size, device=device)
     pred_s = time.perf_counter() - t0
     out = classification_metrics(logits, test["label"], test["xy"], grid, prefix="test")
-    out["time/latency_b1_ms"] = 1e3 * latency(model, x, batch_size=1, repeats=50)
-    out["time/throughput_b1024_per_s"] = 1024 / latency(model, x, batch_size=1024, repeats=5)
+    out["time/latency_b1_ms"] = 1e3 * latency(model, x, batch_size=1, repeats=50, device=device)
+    out["time/throughput_b1024_per_s"] = 1024 / latency(model, x, batch_size=1024, repeats=5,
+                                                        device=device)  # fmt: skip
     out["time/test_predict_s"] = pred_s
     centre, mean = position_estimates(logits, grid)
     table = nominal_table(plan) if (n_crlb > 0 or n_inversion > 0 or n_refine > 0) else None

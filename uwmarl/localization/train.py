@@ -49,7 +49,8 @@ def check_recipe(*, epochs: int, batch_size: int, lr: float, lr_schedule: str) -
 
 def fit_epoch(model, opt, sched, loss_fn, x, labels, perm, *, batch_size: int,
               bar_label: str, progress: bool) -> tuple[float, int]:
-    """One pass of minibatches over ``perm``: (summed loss, correct predictions)."""
+    """One pass of minibatches over ``perm``: (summed loss, correct predictions). ``x``,
+    ``labels`` and ``perm`` are on the model's device."""
     model.train()
     loss_sum, correct = 0.0, 0
     # per-step bar on a terminal only; logs get the one-line epoch summary
@@ -99,8 +100,10 @@ def train(
     checkpoint_meta: dict,
     eval_batch_size: int = 4096,
     progress: bool = True,
+    device: torch.device | str = "cpu",
 ) -> list[dict[str, float]]:
-    """Train ``model`` in place; return the per-epoch history.
+    """Train ``model`` in place on ``device`` (moved there first, with its optimiser); return the
+    per-epoch history. The data may live on the CPU: each epoch's inputs go to ``device``.
 
     ``train_data(epoch)`` gives that epoch's training inputs ``(N, C, H, W)`` and int64 labels
     ``(N,)`` (fresh noise or fresh positions per epoch, or the same tensors; N fixed).
@@ -110,6 +113,8 @@ def train(
     check_recipe(epochs=epochs, batch_size=batch_size, lr=lr, lr_schedule=lr_schedule)
     torch.manual_seed(seed)
     out_dir = Path(out_dir)
+    device = torch.device(device)
+    model.to(device)
     opt = torch.optim.Adam(model.parameters(), lr=lr, eps=adam_eps, weight_decay=weight_decay)
     x, train_labels = train_data(1)
     n = train_labels.numel()
@@ -129,11 +134,12 @@ def train(
             x, train_labels = train_data(epoch)
         perm = torch.randperm(n, generator=shuffle)
         lr_now = opt.param_groups[0]["lr"]
-        loss_sum, correct = fit_epoch(model, opt, sched, loss_fn, x, train_labels, perm,
+        loss_sum, correct = fit_epoch(model, opt, sched, loss_fn, x.to(device),
+                                      train_labels.to(device), perm.to(device),
                                       batch_size=batch_size, bar_label=f"epoch {epoch}/{epochs}",
                                       progress=progress)  # fmt: skip
         train_s = time.perf_counter() - t0
-        val_logits = predict_logits(model, val_inputs, batch_size=eval_batch_size)
+        val_logits = predict_logits(model, val_inputs, batch_size=eval_batch_size, device=device)
         row = {
             "epoch": epoch,
             "train/loss": loss_sum / n,
