@@ -7,7 +7,10 @@ does not depend on them). Rows:
 * each network: median latency of one forward pass at batch 1, throughput at batch 1024;
 * gradient inversion (eqs 15, 17; multi-start Levenberg-Marquardt through the ``FieldTable``):
   wall time per sample, batched over ``--inv-samples`` samples and one sample at a time;
-* the CNN's speed-up per sample over the inversion (batched inversion vs batch-1024 CNN).
+* the CNN's speed-up per sample over the inversion (batched inversion vs batch-1024 CNN);
+* the refinement (``refine``: ``--refine-iters`` Levenberg-Marquardt steps from two starts, here
+  the true cell's centre and a point 10 m off it, as a network that found the cell gives them),
+  batched over ``--refine-samples``, and CNN + refinement per sample against the inversion.
 
 Every time is the best of ``--repeats`` runs (networks: of 200 / 20 passes), so that other jobs on
 a shared machine inflate neither side of the ratio.
@@ -30,7 +33,7 @@ from uwmarl.cli._hydra import CONF_DIR
 from uwmarl.config import register_all, to_object
 from uwmarl.localization.evaluate import latency
 from uwmarl.localization.experiment import DataPlan, nominal_table
-from uwmarl.localization.inversion import invert, weights
+from uwmarl.localization.inversion import invert, refine, weights
 from uwmarl.localization.models import MODELS, build_model, model_kwargs
 from uwmarl.physics import data_vector
 
@@ -47,6 +50,8 @@ def main() -> None:
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--inv-samples", type=int, default=32)
     ap.add_argument("--repeats", type=int, default=3, help="inversion runs (best is kept)")
+    ap.add_argument("--refine-samples", type=int, default=1024)
+    ap.add_argument("--refine-iters", type=int, default=4)
     ap.add_argument("--out", default="outputs/bench/localizer.json")
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
@@ -87,6 +92,23 @@ def main() -> None:
     rows["inversion/time_per_sample_b1_s"] = min(alone)
     err = (xy - test["xy"][:n]).norm(dim=-1)
     rows["inversion/err_median_m"] = float(err.median())
+    nr = min(args.refine_samples, len(test["label"]))
+    dr = data_vector(noisy[:nr])
+    wr = weights(dr, rel_err=plan.noise_eta, floor_v_per_m=plan.noise_floor_v_per_m)
+    mr, hr = test["moment"][:nr, None], test["heading"][:nr, None]
+    cell = grid.centres()[test["label"][:nr]]  # the true cell: what a correct network gives
+    starts = torch.stack([cell, cell + 10.0], 1)
+    times = []
+    for _ in range(max(args.repeats, 1)):
+        t0 = time.perf_counter()
+        xy_r, _ = refine(lambda p: table(p, moment=mr, heading=hr), dr, wr, starts,
+                         site_m=plan.spec.site_m, iters=args.refine_iters)  # fmt: skip
+        times.append((time.perf_counter() - t0) / nr)
+    rows["refine/time_per_sample_batched_s"] = min(times)
+    rows["refine/err_median_m"] = float((xy_r - test["xy"][:nr]).norm(dim=-1).median())
+    cnn_refine = 1.0 / rows["cnn/throughput_b1024_per_s"] + rows["refine/time_per_sample_batched_s"]
+    rows["cnn_refine/speedup_vs_inversion_per_sample"] = (
+        rows["inversion/time_per_sample_batched_s"] / cnn_refine)
     rows["cnn/speedup_vs_inversion_per_sample"] = (
         rows["inversion/time_per_sample_batched_s"] * rows["cnn/throughput_b1024_per_s"]
     )
@@ -106,6 +128,10 @@ def main() -> None:
     print(f"CNN per-sample speed-up over the inversion: "
           f"{rows['cnn/speedup_vs_inversion_per_sample']:.0f}x (b=1024 vs batched), "
           f"{rows['cnn/speedup_b1_vs_inversion_b1']:.0f}x (b=1 vs alone)")
+    print(f"refinement: {rows['refine/time_per_sample_batched_s'] * 1e3:.2f} ms/sample batched "
+          f"({nr} samples, {args.refine_iters} LM steps, 2 starts); median error "
+          f"{rows['refine/err_median_m']:.2f} m; CNN + refinement per-sample speed-up over the "
+          f"inversion: {rows['cnn_refine/speedup_vs_inversion_per_sample']:.0f}x")
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps({"machine": machine, **rows}, indent=2) + "\n")

@@ -9,7 +9,8 @@ import pytest
 import torch
 
 import uwmarl.cli.pipeline  # noqa: F401 - registers the pipeline schema
-from tests.rl.conftest import quick, run_main, train_kwargs
+from tests.helpers import compose as quick
+from tests.helpers import run_main, train_kwargs
 from uwmarl.rl.checkpoint import CHECKPOINT, load_checkpoint
 from uwmarl.rl.train import train
 from uwmarl.utils import ConfigError
