@@ -62,8 +62,14 @@ class LocalizerConfig:
     """Test samples whose network estimate is refined by Levenberg-Marquardt on eq 15 (beyond the
     paper: ``refined/...`` metrics, :func:`uwmarl.localization.inversion.refine`); 0 = skip."""
     refine_iters: int = 4
-    """Levenberg-Marquardt steps of the refinement (starts: the softmax-mean position and the most
-    probable cell's centre; the lower misfit wins)."""
+    """Levenberg-Marquardt steps of the refinement."""
+    refine_cells: int = 1
+    """Starts of the refinement besides the softmax-mean position: the centres of the network's
+    ``refine_cells`` most probable cells (the start with the lowest final misfit wins)."""
+    refine_grid: int = 0
+    """``n > 0``: the refinement also starts from the 2 best points (log-amplitude misfit) of an
+    ``n x n`` grid spanning one cell either side of the softmax-mean position (rescues estimates
+    outside eq 15's basin near the sensors; about 2.5x the cost); 0 = off."""
     num_threads: int = 0
     """CPU threads for torch (0 = torch's default). 1 is fastest when other jobs share the cores:
     intra-op threads that wait on each other for a busy core slow training down many times."""
@@ -82,6 +88,7 @@ class LocalizerConfig:
         "rnn_layers": "[1,)", "epochs": "[1,)", "batch_size": "[1,)", "lr": "(0,)",
         "adam_eps": "(0,)", "weight_decay": "[0,)", "eval_batch_size": "[1,)",
         "n_inversion": "[0,)", "n_crlb": "[0,)", "n_refine": "[0,)", "refine_iters": "[1,)",
+        "refine_cells": "[1,)", "refine_grid": "[0,)",
         "num_threads": "[0,)"}  # fmt: skip
 
 

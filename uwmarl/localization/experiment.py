@@ -124,7 +124,9 @@ def train_run(
     eval_batch_size: int,
     n_inversion: int,
     n_refine: int = 0,
-    refine_iters: int = 8,
+    refine_iters: int = 4,
+    refine_cells: int = 1,
+    refine_grid: int = 0,
     n_crlb: int,
     seed: int,
     out_dir: Path,
@@ -186,7 +188,8 @@ def train_run(
     }
     metrics |= evaluate_model(model, plan, clean["test"], eval_batch_size=eval_batch_size,
                               n_inversion=n_inversion, n_crlb=n_crlb,
-                              n_refine=n_refine, refine_iters=refine_iters, device=device)
+                              n_refine=n_refine, refine_iters=refine_iters,
+                              refine_cells=refine_cells, refine_grid=refine_grid, device=device)
     return metrics
 
 
@@ -199,7 +202,8 @@ def train_from_config(loc, plan: DataPlan, *, seed: int, out_dir: Path, progress
     return train_run(
         plan, name=loc.name, model_kwargs=model_kwargs(loc.name, loc),
         eval_batch_size=loc.eval_batch_size, n_inversion=loc.n_inversion, n_crlb=loc.n_crlb,
-        n_refine=loc.n_refine, refine_iters=loc.refine_iters,
+        n_refine=loc.n_refine, refine_iters=loc.refine_iters, refine_cells=loc.refine_cells,
+        refine_grid=loc.refine_grid,
         seed=seed, out_dir=out_dir, progress=progress, device=device,
         **{key: getattr(loc, key) for key in RECIPE_KEYS},
     )  # fmt: skip
@@ -255,7 +259,9 @@ def eval_run(
     eval_batch_size: int,
     n_inversion: int,
     n_refine: int = 0,
-    refine_iters: int = 8,
+    refine_iters: int = 4,
+    refine_cells: int = 1,
+    refine_grid: int = 0,
     n_crlb: int,
     progress: bool = True,
     allow_physics_mismatch: bool = False,
@@ -269,7 +275,8 @@ def eval_run(
     out = {"localizer": model.checkpoint_name, "checkpoint": str(checkpoint)}
     out |= evaluate_model(model, plan, test, eval_batch_size=eval_batch_size,
                           n_inversion=n_inversion, n_crlb=n_crlb,
-                          n_refine=n_refine, refine_iters=refine_iters, device=device)
+                          n_refine=n_refine, refine_iters=refine_iters,
+                          refine_cells=refine_cells, refine_grid=refine_grid, device=device)
     return out
 
 
@@ -290,7 +297,9 @@ def evaluate_model(
     eval_batch_size: int,
     n_inversion: int,
     n_refine: int = 0,
-    refine_iters: int = 8,
+    refine_iters: int = 4,
+    refine_cells: int = 1,
+    refine_grid: int = 0,
     n_crlb: int,
     device: torch.device | str = "cpu",
 ) -> dict[str, float]:
@@ -354,9 +363,12 @@ def evaluate_model(
         d = data_vector(noisy[idx])
         w = weights(d, rel_err=max(plan.noise_eta, 1e-3), floor_v_per_m=plan.noise_floor_v_per_m)
         t0 = time.perf_counter()
-        starts = torch.stack([mean[idx], centre[idx]], 1)  # (n, 2 starts, 2)
+        top = logits[idx].topk(refine_cells, dim=-1).indices  # the most probable cells
+        starts = torch.cat([mean[idx, None], grid.centres()[top]], 1)  # (n, 1 + cells, 2)
         xy_ref, _ = refine(lambda p: table(p, moment=m, heading=h), d, w, starts,
-                           site_m=plan.spec.site_m, iters=refine_iters)  # fmt: skip
+                           site_m=plan.spec.site_m, iters=refine_iters,
+                           local_grid=(refine_grid, float(plan.spec.cell_m), 2)
+                           if refine_grid else None)  # fmt: skip
         ref_s = time.perf_counter() - t0
         err = (xy_ref - test["xy"][idx]).norm(dim=-1)
         out["refined/accuracy"] = float((grid.index(xy_ref) == test["label"][idx]).double().mean())

@@ -90,6 +90,14 @@ def weights(d: torch.Tensor, *, rel_err: float, floor_v_per_m: float) -> torch.T
     return data_weights(d, rel_err, eta_m)
 
 
+def log_amp(v: torch.Tensor) -> torch.Tensor:
+    """Real data ``(..., D)`` -> ``(..., D/2)`` log field amplitudes ln|E_c| (floored like the
+    weights): the smooth, wide-basin misfit used to pick Levenberg-Marquardt starts."""
+    half = v.shape[-1] // 2
+    amp = torch.hypot(v[..., :half], v[..., half:])
+    return torch.log(torch.maximum(amp, REL_FLOOR * amp.amax(-1, keepdim=True)))
+
+
 def invert(
     forward: Forward,
     d_obs: torch.Tensor,
@@ -118,11 +126,6 @@ def invert(
     gy = y0 + (torch.arange(n_grid, dtype=torch.float64) + 0.5) * (y1 - y0) / n_grid
     starts = torch.stack(torch.meshgrid(gx, gy, indexing="ij"), dim=-1).reshape(-1, 2)
     b = d_obs.shape[0]
-
-    def log_amp(v: torch.Tensor) -> torch.Tensor:  # (..., D) real data -> (..., D/2) ln|E_c|
-        half = v.shape[-1] // 2
-        amp = torch.hypot(v[..., :half], v[..., half:])
-        return torch.log(torch.maximum(amp, REL_FLOOR * amp.amax(-1, keepdim=True)))
 
     la_obs = log_amp(d_obs)[:, None]
 
@@ -177,19 +180,32 @@ def levenberg_marquardt(forward: Forward, d_obs: torch.Tensor, w: torch.Tensor, 
 
 
 def refine(forward: Forward, d_obs: torch.Tensor, w: torch.Tensor, xy0: torch.Tensor, *,
-           site_m: tuple[float, float, float, float],
-           iters: int = 8) -> tuple[torch.Tensor, torch.Tensor]:
+           site_m: tuple[float, float, float, float], iters: int = 8,
+           local_grid: tuple[int, float, int] | None = None) -> tuple[torch.Tensor, torch.Tensor]:
     """Physics refinement of a learned estimate: ``iters`` Levenberg-Marquardt steps on eq 15
     (eq 17 weights ``w``) from the network's estimate, batched. ``xy0``: one start ``(B, 2)``
     or a few ``(B, k, 2)`` (e.g. the softmax-mean position and the most probable cell's centre;
     the one with the lowest final misfit wins); ``forward`` maps ``(B, k, 2)`` ->
     ``(B, k, R, 3)``. Assumes the nuisances bound into ``forward`` (moment, heading, earth model)
-    are known. Returns the refined ``(B, 2)`` m and its misfit ``(B,)``."""
+    are known. ``local_grid = (n, half_width_m, keep)``: also start from the ``keep`` best points
+    (by log-amplitude misfit) of an ``n x n`` grid of half-width ``half_width_m`` around the first
+    start, for the few samples whose network estimate lies outside eq 15's basin (steep fields
+    near the sensors). Returns the refined ``(B, 2)`` m and its misfit ``(B,)``."""
     x0, x1, y0, y1 = site_m
     lo = torch.tensor([x0, y0], dtype=torch.float64)
     hi = torch.tensor([x1, y1], dtype=torch.float64)
     start = xy0.to(torch.float64)
-    start = torch.maximum(torch.minimum(start if start.ndim == 3 else start[:, None], hi), lo)
+    start = start if start.ndim == 3 else start[:, None]
+    if local_grid is not None:  # the best points of a local log-amplitude scan join the starts
+        n, half_m, keep = local_grid
+        u = torch.linspace(-half_m, half_m, n, dtype=torch.float64)
+        offsets = torch.stack(torch.meshgrid(u, u, indexing="ij"), -1).reshape(-1, 2)
+        cand = torch.maximum(torch.minimum(start[:, :1] + offsets, hi), lo)  # (B, n*n, 2)
+        with torch.no_grad():
+            score = (log_amp(d_obs)[:, None] - log_amp(data_vector(forward(cand)))).square()
+            best = score.sum(-1).topk(keep, dim=-1, largest=False).indices
+        start = torch.cat([start, cand.gather(1, best[..., None].expand(-1, -1, 2))], 1)
+    start = torch.maximum(torch.minimum(start, hi), lo)
     xy, cur = levenberg_marquardt(forward, d_obs, w, start, iters=iters, lo=lo, hi=hi)
     pick = cur.argmin(dim=-1)
     ar = torch.arange(xy.shape[0])
