@@ -140,7 +140,7 @@ def _localize(run: Path, which: str) -> bytes:
 def _field(run: Path) -> bytes:
     import numpy as np
 
-    from uwmarl.cli.field import profile_png
+    from uwmarl.localization.field_profile import profile_png
 
     with np.load(run / "field.npz", allow_pickle=False) as z:
         res = {"xs": z["target_x_m"], "rec": z["sensors_m"], "field": z["field_v_per_m"]}
