@@ -1,7 +1,7 @@
 """``uwmarl-field``: the shaft-rate field a target makes at the survey's seafloor sensors.
 
 The target (a horizontal electric dipole at ``physics.source_depth_m``) crosses the site along the
-x-axis, ``TRACK_OFFSET_M`` beside the (first) line of sensors; the command computes all three
+x-axis, ``uwmarl.localization.field_profile.TRACK_OFFSET_M`` beside the (first) line of sensors; the command computes all three
 field components at every sensor with the fast path, checks the fast path against the exact one
 on a few positions, and writes ``field.npz``, ``field_profile.png`` and ``metrics.json`` into the
 run folder.
@@ -19,7 +19,7 @@ from omegaconf import DictConfig
 
 from uwmarl.cli._hydra import cli, run_dir
 from uwmarl.config import to_object
-from uwmarl.localization.field_profile import TRACK_OFFSET_M, field_profile, profile_png  # noqa: F401
+from uwmarl.localization.field_profile import field_profile, profile_png
 from uwmarl.utils.device import resolve_device
 from uwmarl.utils.io import atomic_write_bytes, atomic_write_json
 
