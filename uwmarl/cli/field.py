@@ -3,8 +3,8 @@
 The target (a horizontal electric dipole at ``physics.source_depth_m``) crosses the site along the
 x-axis, ``TRACK_OFFSET_M`` (:mod:`uwmarl.localization.field_profile`) beside the (first) line of
 sensors; the command computes all three field components at every sensor with the fast path,
-checks the fast path against the exact one on a few positions, and writes ``field.npz``, ``field_profile.png`` and ``metrics.json`` into the
-run folder.
+checks the fast path against the exact one on a few positions, and writes ``field.npz``,
+``field_profile.png`` and ``metrics.json`` into the run folder.
 
     uwmarl-field                                   # paper survey, 5 Hz, 50 m of water
     uwmarl-field physics.freq_hz=2 physics=shallow20m data.sensors_per_line=20
