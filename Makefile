@@ -44,6 +44,7 @@ bench: $(STAMP)
 FIG_OUT       ?= docs/figures
 PIPELINE_RUN  ?= outputs/pipeline
 TRAIN_RUNS    ?= outputs/multirun/train
+ALGO_RUNS     ?= outputs/multirun/train
 SUITE_RUN     ?= outputs/eval
 HEURISTIC_RUN ?= outputs/eval
 LOC_RUNS      ?= outputs/multirun/localize
@@ -51,7 +52,7 @@ FIELD_RUN     ?= outputs/field
 
 figures: $(STAMP)
 	$(PY) -m uwmarl.cli.figures "FIG_OUT=$(FIG_OUT)" "PIPELINE_RUN=$(PIPELINE_RUN)" \
-	    "TRAIN_RUNS=$(TRAIN_RUNS)" "SUITE_RUN=$(SUITE_RUN)" "HEURISTIC_RUN=$(HEURISTIC_RUN)" \
+	    "TRAIN_RUNS=$(TRAIN_RUNS)" "ALGO_RUNS=$(ALGO_RUNS)" "SUITE_RUN=$(SUITE_RUN)" "HEURISTIC_RUN=$(HEURISTIC_RUN)" \
 	    "LOC_RUNS=$(LOC_RUNS)" "FIELD_RUN=$(FIELD_RUN)"
 
 clean:

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from tests.helpers import make
-from uwmarl.cli.figures import FIGURES, PNG_MAGIC, main
+from uwmarl.cli.figures import FIGURES, PNG_MAGIC, SOURCES, main
 from uwmarl.envs import HeuristicTracker
 from uwmarl.envs.render import episode_figure, episode_from_rollout, png_bytes, save_episode
 
@@ -93,7 +93,7 @@ def test_missing_folders_are_skipped_and_non_runs_refused(runs, tmp_path, monkey
     assert code == 0
     assert [p.name for p in out_dir.iterdir()] == ["field_profile.png"]
     skips = [ln for ln in out.splitlines() if ln.startswith("skip ")]
-    assert len(skips) == 5 and "PIPELINE_RUN=outputs/pipeline not found" in out
+    assert len(skips) == len(SOURCES) - 1 and "PIPELINE_RUN=outputs/pipeline not found" in out
     for bad in (f"PIPELINE_RUN={runs}/outputs/field", f"TRAIN_RUNS={runs}/outputs/eval",
                 f"SUITE_RUN={runs}/outputs/eval/2026-01-01_00-00-02", "LOC_RUNS=/", "NOPE=1"):
         code, _, err = _main(monkeypatch, capsys, runs, f"FIG_OUT={tmp_path / 'bad'}", bad)
@@ -121,4 +121,5 @@ def test_make_figures_passes_every_variable(runs, tmp_path):
     run = subprocess.run(recipe, shell=True, cwd=empty, capture_output=True, text=True,
                          timeout=300)  # fmt: skip
     assert run.returncode == 0, run.stderr
-    assert (tmp_path / "field_profile.png").is_file() and run.stdout.count("skip ") == 5
+    assert (tmp_path / "field_profile.png").is_file()
+    assert run.stdout.count("skip ") == len(SOURCES) - 1  # every input but FIELD_RUN is missing

@@ -59,6 +59,8 @@ SOURCES = {s.var: s for s in (
            lambda p: (p / "trajectory.npz").is_file() or (p / "trajectory.png").is_file()),
     Source("TRAIN_RUNS", "outputs/multirun/train", "uwmarl-train run (run.json + history.json)",
            lambda p: (p / "run.json").is_file() and (p / "history.json").is_file(), many=True),
+    Source("ALGO_RUNS", "outputs/multirun/train", "uwmarl-train run (run.json + history.json)",
+           lambda p: (p / "run.json").is_file() and (p / "history.json").is_file(), many=True),
     Source("SUITE_RUN", "outputs/eval", "uwmarl-eval suite=... run of a checkpoint (suite.json)",
            lambda p: _suite_policy(p) not in (None, *REFERENCE)),
     Source("HEURISTIC_RUN", "outputs/eval", "uwmarl-eval suite=... policy=heuristic run",
@@ -123,10 +125,11 @@ def _episode(run: Path, stem: str, fig8: bool = False) -> bytes:
 
 
 def _train(run: Path, which: str) -> bytes:
-    from uwmarl.rl.figures import eval_vs_wall_time, fig6, load_runs, png_bytes
+    from uwmarl.rl.figures import eval_vs_wall_time, fig6, fig7, load_runs, png_bytes
 
     runs = load_runs(run)
-    return png_bytes(fig6(runs) if which == "fig6" else eval_vs_wall_time(runs))
+    draw = {"fig6": fig6, "fig7": fig7, "wall": eval_vs_wall_time}[which]
+    return png_bytes(draw(runs))
 
 
 def _localize(run: Path, which: str) -> bytes:
@@ -160,6 +163,8 @@ FIGURES = (
            lambda r: _episode(r, "trajectory", fig8=True)),
     Figure("fig6_masac_scratch.png", "TRAIN_RUNS", None, lambda r: _train(r, "fig6")),
     Figure("scratch_eval_vs_wall_time.png", "TRAIN_RUNS", None, lambda r: _train(r, "wall")),
+    Figure("fig6_algorithms.png", "ALGO_RUNS", None, lambda r: _train(r, "fig6")),
+    Figure("fig7_algorithms.png", "ALGO_RUNS", None, lambda r: _train(r, "fig7")),
     Figure("scratch_seed0_table1.png", "SUITE_RUN", "trajectory_table1",
            lambda r: _episode(r, "trajectory_table1")),
     Figure("scratch_seed0_evasive.png", "SUITE_RUN", "trajectory_evasive",
