@@ -2,49 +2,12 @@
 
 A native, vectorised TorchRL ``EnvBase`` with ``batch_size=[B]``. Each step it composes the pure
 pieces of this package: AUV dynamics (:mod:`.dynamics`, eqs 1-5, 20), target motion and the target
-position source (:mod:`.target`), sonar detection and links (:mod:`.sonar`, eqs 6-10, 12), graph
-connectivity (:mod:`.graph`, eqs 11-13) and the reward (:mod:`.reward`, eqs 21-25).
+position source (:mod:`.target_motion`, :mod:`.target_feed`), sonar detection and links
+(:mod:`.sonar`, eqs 6-10, 12), graph connectivity (:mod:`.graph`, eqs 11-13) and the reward
+(:mod:`.reward`, eqs 21-25).
 
-Spec tree (B envs, N agents, K obstacles; ``D_obs = 10 + 3 (N-1) + 4 K`` (``+ N + K`` with the
-near-field block),
-``D_state = 7 N + 6 + 3 K``)::
-
-    observation_spec  Composite(B)
-      agents          Composite(B, N)
-        observation   float32 (B, N, D_obs)   local, partial, normalised (layout: ``obs_layout``)
-        info          Composite(B, N)
-          dist_target        float32 (B, N, 1)  m, true distance to the target
-          min_dist_obstacle  float32 (B, N, 1)  m, to the nearest obstacle surface
-          min_dist_teammate  float32 (B, N, 1)  m, centre distance (site diagonal when N = 1)
-          detections         int64   (B, N, 1)  obstacles detected by the sonar (eq 6)
-          pose               float32 (B, N, 3)  (x m, y m, heading rad)
-      state           float32 (B, D_state)    global state for centralised critics
-      info            Composite(B)
-        lambda2             float32 (B, 1)  algebraic connectivity (eq 24's r_C)
-        captures            int64   (B, 1)  captures so far in the episode (one per arrival)
-        localization_error  float32 (B, 1)  m, |estimate - truth|
-        target_position     float32 (B, 2)  m, true
-        target_estimate     float32 (B, 2)  m, what the AUVs were told
-    action_spec       agents.action  float32 (B, N, 2) in [-1, 1]: (surge force, yaw moment) / max
-                      (``action_mode=residual``: a correction to the scripted tracker's action)
-    reward_spec       agents.reward  float32 (B, N, 1)
-    done_spec         done, terminated, truncated         bool (B, 1)
-                      agents.{done, terminated, truncated} bool (B, N, 1)  (copies of the root)
-
-Observation of AUV i (positions / site half-width, velocities / their limits; vectors to other
-things in AUV i's body frame)::
-
-    own:        x, y, cos(theta), sin(theta), u, v, r                                  (7)
-    target:     estimate relative (dx, dy), its distance                               (3)
-    team-mates: for each j != i (in index order): relative (dx, dy), link flag        (3 (N-1))
-                (positions come via the base station; the flag says SNR_ij >= DT, eq 13)
-    obstacles:  for each k: detected flag, relative (dx, dy), surface distance        (4 K)
-                (zeros unless detected by the sonar, eq 6)
-    near field: only with ``obs_near_m > 0``: clip(1 - gap / obs_near_m, 0, 1) to the target,
-                each team-mate (hull to hull) and each detected obstacle (hull to surface)  (N + K)
-
-Global state: every AUV's 7 own features, the true target position and velocity, the broadcast
-estimate, and each obstacle's centre and radius.
+The spec tree is documented in :mod:`.specs`, the observation layout in :mod:`.observation`; the
+constants of a scene in :mod:`.scene`.
 
 Episodes end (``terminated``) on contact with an obstacle or a team-mate, or on leaving the site
 (both configurable); the time limit ``max_steps`` sets ``truncated``. The team shares one episode,
@@ -79,7 +42,7 @@ SCENE_ATTRIBUTES = ("bounds", "centres", "radii", "n_obstacles", "site_centre", 
 
 
 class AUVTrackingEnv(EnvBase):
-    """Multi-AUV target tracking. See the module docstring for the spec tree.
+    """Multi-AUV target tracking. The spec tree is documented in :mod:`uwmarl.envs.specs`.
 
     Args:
         config: an :class:`~uwmarl.envs.config.EnvConfig` (defaults: Table I scenario).

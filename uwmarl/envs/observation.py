@@ -1,6 +1,21 @@
 """What the AUVs sense: geometry (distances, sonar detections, links, lambda_2) and the
 observation, global state and info entries, as pure functions of the simulator state and the
-:class:`~uwmarl.envs.scene.Scene` (the layout is documented in :mod:`uwmarl.envs.env`).
+:class:`~uwmarl.envs.scene.Scene`.
+
+Observation of AUV i (positions / site half-width, velocities / their limits; vectors to other
+things in AUV i's body frame)::
+
+    own:        x, y, cos(theta), sin(theta), u, v, r                                  (7)
+    target:     estimate relative (dx, dy), its distance                               (3)
+    team-mates: for each j != i (in index order): relative (dx, dy), link flag        (3 (N-1))
+                (positions come via the base station; the flag says SNR_ij >= DT, eq 13)
+    obstacles:  for each k: detected flag, relative (dx, dy), surface distance        (4 K)
+                (zeros unless detected by the sonar, eq 6)
+    near field: only with ``obs_near_m > 0``: clip(1 - gap / obs_near_m, 0, 1) to the target,
+                each team-mate (hull to hull) and each detected obstacle (hull to surface)  (N + K)
+
+Global state: every AUV's 7 own features, the true target position and velocity, the broadcast
+estimate, and each obstacle's centre and radius.
 
 ``sim`` is a dict of (b, ...) tensors: ``eta`` (b, N, 3) poses, ``nu`` (b, N, 3) body rates,
 ``tgt_pos`` / ``tgt_vel`` (b, 2), ``est`` (b, 2) the broadcast estimate, ``captures`` (b,).

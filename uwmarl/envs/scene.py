@@ -17,7 +17,8 @@ from uwmarl.envs.config import EnvConfig
 
 
 def observation_layout(n_agents: int, n_obstacles: int, *, near: bool = False) -> dict:
-    """Slices of AUV i's observation (the one formula of ``D_obs``; see :mod:`uwmarl.envs.env`)."""
+    """Slices of AUV i's observation: the one formula of ``D_obs`` (the layout is documented in
+    :mod:`uwmarl.envs.observation`)."""
     n, k = n_agents, n_obstacles
     mates = 10 + 3 * (n - 1)
     layout = {

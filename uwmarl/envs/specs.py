@@ -1,4 +1,31 @@
-"""The env's spec tree (documented in :mod:`uwmarl.envs.env`), built in one declarative place."""
+"""The env's spec tree, built in one declarative place.
+
+Spec tree (B envs, N agents, K obstacles; ``D_obs = 10 + 3 (N-1) + 4 K`` (``+ N + K`` with the
+near-field block),
+``D_state = 7 N + 6 + 3 K``)::
+
+    observation_spec  Composite(B)
+      agents          Composite(B, N)
+        observation   float32 (B, N, D_obs)   local, partial, normalised (layout: ``obs_layout``)
+        info          Composite(B, N)
+          dist_target        float32 (B, N, 1)  m, true distance to the target
+          min_dist_obstacle  float32 (B, N, 1)  m, to the nearest obstacle surface
+          min_dist_teammate  float32 (B, N, 1)  m, centre distance (site diagonal when N = 1)
+          detections         int64   (B, N, 1)  obstacles detected by the sonar (eq 6)
+          pose               float32 (B, N, 3)  (x m, y m, heading rad)
+      state           float32 (B, D_state)    global state for centralised critics
+      info            Composite(B)
+        lambda2             float32 (B, 1)  algebraic connectivity (eq 24's r_C)
+        captures            int64   (B, 1)  captures so far in the episode (one per arrival)
+        localization_error  float32 (B, 1)  m, |estimate - truth|
+        target_position     float32 (B, 2)  m, true
+        target_estimate     float32 (B, 2)  m, what the AUVs were told
+    action_spec       agents.action  float32 (B, N, 2) in [-1, 1]: (surge force, yaw moment) / max
+                      (``action_mode=residual``: a correction to the scripted tracker's action)
+    reward_spec       agents.reward  float32 (B, N, 1)
+    done_spec         done, terminated, truncated         bool (B, 1)
+                      agents.{done, terminated, truncated} bool (B, N, 1)  (copies of the root)
+"""
 
 from __future__ import annotations
 
