@@ -6,7 +6,7 @@ import torch
 from tests.helpers import tiny_plan, tiny_spec
 from uwmarl.localization.config import LocalizerConfig
 from uwmarl.localization.dataset import DatasetSpec
-from uwmarl.localization.experiment import DataPlan, train_run
+from uwmarl.localization.experiment import DataPlan, EvalOptions, train_run
 from uwmarl.localization.models import model_kwargs
 
 #: the tracking site of Table I and the 20 m sea the tracking-site localizer is trained on
@@ -50,7 +50,8 @@ def tracking_localizer(tmp_path_factory):
     out = tmp_path_factory.mktemp("loc")
     m = train_run(plan, name="cnn", model_kwargs=model_kwargs("cnn", cfg), epochs=10,
                   batch_size=64, lr=3e-3, adam_eps=1e-8, lr_schedule="cosine", weight_decay=0.0,
-                  eval_batch_size=512, n_inversion=0, n_crlb=0, seed=0, out_dir=out,
+                  evaluation=EvalOptions(eval_batch_size=512, n_inversion=0, n_crlb=0), seed=0,
+                  out_dir=out,
                   progress=False)
     torch.set_num_threads(threads)
     assert m["test/accuracy"] > 0.5

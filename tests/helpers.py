@@ -21,7 +21,7 @@ from uwmarl.envs import AUVTrackingEnv, EnvConfig
 from uwmarl.envs.config import TargetConfig
 from uwmarl.localization.config import LocalizerConfig
 from uwmarl.localization.dataset import DatasetSpec
-from uwmarl.localization.experiment import DataPlan, train_run
+from uwmarl.localization.experiment import DataPlan, EvalOptions, train_run
 from uwmarl.localization.models import model_kwargs
 from uwmarl.rl.registry import resolve_n_agents
 
@@ -150,6 +150,7 @@ def train_small_localizer(plan, name, out_dir, epochs=12) -> dict:
     cfg = SMALL_LOCALIZERS[name]
     return train_run(
         plan, name=name, model_kwargs=model_kwargs(name, cfg), epochs=epochs, batch_size=64,
-        lr=3e-3, adam_eps=1e-8, lr_schedule="cosine", weight_decay=0.0, eval_batch_size=512,
-        n_inversion=5, n_crlb=20, seed=0, out_dir=out_dir, progress=False,
+        lr=3e-3, adam_eps=1e-8, lr_schedule="cosine", weight_decay=0.0,
+        evaluation=EvalOptions(eval_batch_size=512, n_inversion=5, n_crlb=20), seed=0,
+        out_dir=out_dir, progress=False,
     )

@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from uwmarl.localization.config import LocalizerConfig
-from uwmarl.localization.experiment import train_run
+from uwmarl.localization.experiment import EvalOptions, train_run
 from uwmarl.localization.models import model_kwargs
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -37,8 +37,9 @@ def checkpoint(tmp_path_factory, make_plan):
     cfg = LocalizerConfig(channels=[8] * 5, hidden=[32])
     train_run(make_plan(None, n_train=300, n_val=100, n_test=100), name="cnn",
               model_kwargs=model_kwargs("cnn", cfg), epochs=2, batch_size=64, lr=3e-3,
-              adam_eps=1e-8, lr_schedule="cosine", weight_decay=0.0, eval_batch_size=256,
-              n_inversion=0, n_crlb=0, seed=0, out_dir=out, progress=False)
+              adam_eps=1e-8, lr_schedule="cosine", weight_decay=0.0,
+              evaluation=EvalOptions(eval_batch_size=256, n_inversion=0, n_crlb=0), seed=0,
+              out_dir=out, progress=False)
     return out / "checkpoints" / "best.pt"
 
 

@@ -175,7 +175,7 @@ def test_training_and_a_localizer_epoch_on_cuda(tmp_path):
     from tests.localization.conftest import tiny_plan
     from uwmarl.localization.checkpoint import read_localizer
     from uwmarl.localization.config import LocalizerConfig
-    from uwmarl.localization.experiment import train_run
+    from uwmarl.localization.experiment import EvalOptions, train_run
     from uwmarl.localization.models import model_kwargs
     from uwmarl.rl.suite import checkpoint_policy_under_test, policy_env
 
@@ -198,7 +198,8 @@ def test_training_and_a_localizer_epoch_on_cuda(tmp_path):
     loc = LocalizerConfig(name="cnn", channels=[8, 8, 8, 8, 8], hidden=[16])
     m = train_run(plan, name="cnn", model_kwargs=model_kwargs("cnn", loc), epochs=1,
                   batch_size=64, lr=1e-3, adam_eps=1e-8, lr_schedule="constant",
-                  weight_decay=0.0, eval_batch_size=64, n_inversion=0, n_crlb=0, seed=0,
+                  weight_decay=0.0, seed=0,
+                  evaluation=EvalOptions(eval_batch_size=64, n_inversion=0, n_crlb=0),
                   out_dir=tmp_path / "loc", progress=False, device=cuda)  # fmt: skip
     assert 0.0 <= m["test/accuracy"] <= 1.0
     ckpt, model = read_localizer(tmp_path / "loc" / "checkpoints" / "best.pt", device="cpu")

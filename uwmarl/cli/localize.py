@@ -24,12 +24,10 @@ def _train(loc, plan, seed: int, device) -> dict:
 
 
 def _eval(loc, plan, seed: int, device) -> dict:
-    from uwmarl.localization.experiment import eval_run
+    from uwmarl.localization.experiment import EvalOptions, eval_run
 
     return eval_run(plan, checkpoint=loc.checkpoint, name=loc.name,
-                    eval_batch_size=loc.eval_batch_size, n_inversion=loc.n_inversion,
-                    n_crlb=loc.n_crlb, n_refine=loc.n_refine, refine_iters=loc.refine_iters,
-                    refine_cells=loc.refine_cells, refine_grid=loc.refine_grid,
+                    evaluation=EvalOptions.from_config(loc),
                     allow_physics_mismatch=loc.allow_physics_mismatch, device=device)
 
 

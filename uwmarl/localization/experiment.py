@@ -10,7 +10,7 @@ on the ``device`` they are given; the data generation, the inversion and the CRL
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from pathlib import Path
 
 import torch
@@ -109,6 +109,26 @@ class DataPlan:
         )
 
 
+@dataclass(frozen=True)
+class EvalOptions:
+    """What a localizer's test evaluation measures besides the network itself (the
+    ``localizer.*`` keys of the same names): CRLB, multi-start inversion and refinement on the
+    first ``n_crlb`` / ``n_inversion`` / ``n_refine`` test samples (0 skips one)."""
+
+    eval_batch_size: int = 4096
+    n_inversion: int = 100
+    n_crlb: int = 1000
+    n_refine: int = 0
+    refine_iters: int = 4
+    refine_cells: int = 1
+    refine_grid: int = 0
+
+    @classmethod
+    def from_config(cls, loc) -> EvalOptions:
+        """The options of a ``LocalizerConfig``."""
+        return cls(**{f.name: getattr(loc, f.name) for f in fields(cls)})
+
+
 def _meta(plan: DataPlan, name: str, kwargs: dict) -> dict:
     """The checkpoint record of a model trained on ``plan`` (:mod:`.checkpoint`)."""
     return checkpoint_meta(name=name, kwargs=kwargs, input_shape=plan.input_shape,
@@ -121,13 +141,7 @@ def train_run(
     *,
     name: str,
     model_kwargs: dict,
-    eval_batch_size: int,
-    n_inversion: int,
-    n_refine: int = 0,
-    refine_iters: int = 4,
-    refine_cells: int = 1,
-    refine_grid: int = 0,
-    n_crlb: int,
+    evaluation: EvalOptions,
     seed: int,
     out_dir: Path,
     progress: bool = True,
@@ -168,7 +182,7 @@ def train_run(
         seed=seed,
         out_dir=out_dir,
         checkpoint_meta=_meta(plan, name, model_kwargs),
-        eval_batch_size=eval_batch_size,
+        eval_batch_size=evaluation.eval_batch_size,
         progress=progress,
         device=device,
         **recipe,
@@ -186,10 +200,7 @@ def train_run(
         "time/train_s": train_s,
         "model/parameters": sum(p.numel() for p in model.parameters()),
     }
-    metrics |= evaluate_model(model, plan, clean["test"], eval_batch_size=eval_batch_size,
-                              n_inversion=n_inversion, n_crlb=n_crlb,
-                              n_refine=n_refine, refine_iters=refine_iters,
-                              refine_cells=refine_cells, refine_grid=refine_grid, device=device)
+    metrics |= evaluate_model(model, plan, clean["test"], evaluation=evaluation, device=device)
     return metrics
 
 
@@ -201,10 +212,8 @@ def train_from_config(loc, plan: DataPlan, *, seed: int, out_dir: Path, progress
 
     return train_run(
         plan, name=loc.name, model_kwargs=model_kwargs(loc.name, loc),
-        eval_batch_size=loc.eval_batch_size, n_inversion=loc.n_inversion, n_crlb=loc.n_crlb,
-        n_refine=loc.n_refine, refine_iters=loc.refine_iters, refine_cells=loc.refine_cells,
-        refine_grid=loc.refine_grid,
-        seed=seed, out_dir=out_dir, progress=progress, device=device,
+        evaluation=EvalOptions.from_config(loc), seed=seed, out_dir=out_dir, progress=progress,
+        device=device,
         **{key: getattr(loc, key) for key in RECIPE_KEYS},
     )  # fmt: skip
 
@@ -256,13 +265,7 @@ def eval_run(
     *,
     checkpoint: str | None,
     name: str | None,
-    eval_batch_size: int,
-    n_inversion: int,
-    n_refine: int = 0,
-    refine_iters: int = 4,
-    refine_cells: int = 1,
-    refine_grid: int = 0,
-    n_crlb: int,
+    evaluation: EvalOptions,
     progress: bool = True,
     allow_physics_mismatch: bool = False,
     device: torch.device | str = "cpu",
@@ -273,10 +276,7 @@ def eval_run(
                            allow_physics_mismatch=allow_physics_mismatch)
     test = plan.split("test", progress=progress)
     out = {"localizer": model.checkpoint_name, "checkpoint": str(checkpoint)}
-    out |= evaluate_model(model, plan, test, eval_batch_size=eval_batch_size,
-                          n_inversion=n_inversion, n_crlb=n_crlb,
-                          n_refine=n_refine, refine_iters=refine_iters,
-                          refine_cells=refine_cells, refine_grid=refine_grid, device=device)
+    out |= evaluate_model(model, plan, test, evaluation=evaluation, device=device)
     return out
 
 
@@ -294,19 +294,17 @@ def evaluate_model(
     plan: DataPlan,
     test: dict[str, torch.Tensor],
     *,
-    eval_batch_size: int,
-    n_inversion: int,
-    n_refine: int = 0,
-    refine_iters: int = 4,
-    refine_cells: int = 1,
-    refine_grid: int = 0,
-    n_crlb: int,
+    evaluation: EvalOptions,
     device: torch.device | str = "cpu",
 ) -> dict[str, float]:
     """Test metrics of ``model`` (on ``device``; the logits come back to the CPU); with
-    ``n_crlb`` / ``n_inversion`` / ``n_refine`` > 0 also the CRLB, the multi-start gradient
-    inversion and the refinement of the network's estimate (``refine_iters`` LM steps) on the
-    first that many test samples, and RMSE / CRLB ratios."""
+    ``n_crlb`` / ``n_inversion`` / ``n_refine`` > 0 (:class:`EvalOptions`) also the CRLB, the
+    multi-start gradient inversion and the refinement of the network's estimate on the first that
+    many test samples, and RMSE / CRLB ratios."""
+    e = evaluation
+    eval_batch_size, n_inversion, n_crlb, n_refine = (e.eval_batch_size, e.n_inversion, e.n_crlb,
+                                                      e.n_refine)  # fmt: skip
+    refine_iters, refine_cells, refine_grid = e.refine_iters, e.refine_cells, e.refine_grid
     grid = plan.spec.grid()
     noisy = plan.noisy(test, "test")
     x = plan.inputs(noisy)
