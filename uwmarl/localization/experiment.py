@@ -334,50 +334,42 @@ def evaluate_model(
         out["crlb/n"] = idx.stop
         out["test/crlb_ratio_centre"] = rms((centre[idx] - test["xy"][idx]).norm(dim=-1)) / crlb
         out["test/crlb_ratio_mean"] = rms((mean[idx] - test["xy"][idx]).norm(dim=-1)) / crlb
-    if n_inversion > 0:
-        idx = slice(0, min(n_inversion, len(test["label"])))
+    def problem(n: int):  # (slice, forward model with the samples' nuisances, data, weights)
+        idx = slice(0, min(n, len(test["label"])))
         m, h = test["moment"][idx, None], test["heading"][idx, None]
         d = data_vector(noisy[idx])
         w = weights(d, rel_err=max(plan.noise_eta, 1e-3), floor_v_per_m=plan.noise_floor_v_per_m)
+        return idx, (lambda p: table(p, moment=m, heading=h)), d, w
+
+    def located(prefix: str, xy: torch.Tensor, idx: slice, seconds: float) -> dict:
+        err = (xy - test["xy"][idx]).norm(dim=-1)
+        hit = grid.index(xy) == test["label"][idx]
+        res = {f"{prefix}/accuracy": float(hit.double().mean()),
+               **error_stats(err, f"{prefix}/err"), f"{prefix}/n": idx.stop,
+               f"{prefix}/time_per_sample_s": seconds / idx.stop}
+        res[f"{prefix}/crlb_rmse_m"] = rms(bound(idx))
+        res[f"{prefix}/crlb_ratio"] = rms(err) / res[f"{prefix}/crlb_rmse_m"]
+        return res
+
+    if n_inversion > 0:
+        idx, forward, d, w = problem(n_inversion)
         t0 = time.perf_counter()
-        xy_hat, _ = invert(lambda p: table(p, moment=m, heading=h), d, w,
-                           site_m=plan.spec.site_m)
-        inv_s = time.perf_counter() - t0
-        err = (xy_hat - test["xy"][idx]).norm(dim=-1)
-        hit = grid.index(xy_hat) == test["label"][idx]
-        out["inversion/accuracy"] = float(hit.double().mean())
-        out |= error_stats(err, "inversion/err")
-        out["inversion/n"] = idx.stop
-        out["inversion/time_per_sample_s"] = inv_s / idx.stop
-        crlb_inv = rms(bound(idx))
-        out["inversion/crlb_rmse_m"] = crlb_inv
-        out["inversion/crlb_ratio"] = rms(err) / crlb_inv
+        xy_hat, _ = invert(forward, d, w, site_m=plan.spec.site_m)
+        out |= located("inversion", xy_hat, idx, time.perf_counter() - t0)
         out["time/speedup_vs_inversion"] = (
             out["inversion/time_per_sample_s"] * out["time/throughput_b1024_per_s"]
         )
     if n_refine > 0:
-        idx = slice(0, min(n_refine, len(test["label"])))
-        m, h = test["moment"][idx, None], test["heading"][idx, None]
-        d = data_vector(noisy[idx])
-        w = weights(d, rel_err=max(plan.noise_eta, 1e-3), floor_v_per_m=plan.noise_floor_v_per_m)
+        idx, forward, d, w = problem(n_refine)
         t0 = time.perf_counter()
         top = logits[idx].topk(refine_cells, dim=-1).indices  # the most probable cells
         starts = torch.cat([mean[idx, None], grid.centres()[top]], 1)  # (n, 1 + cells, 2)
-        xy_ref, _ = refine(lambda p: table(p, moment=m, heading=h), d, w, starts,
-                           site_m=plan.spec.site_m, iters=refine_iters,
+        xy_ref, _ = refine(forward, d, w, starts, site_m=plan.spec.site_m, iters=refine_iters,
                            local_grid=(refine_grid, float(plan.spec.cell_m), 2)
                            if refine_grid else None)  # fmt: skip
-        ref_s = time.perf_counter() - t0
-        err = (xy_ref - test["xy"][idx]).norm(dim=-1)
-        out["refined/accuracy"] = float((grid.index(xy_ref) == test["label"][idx]).double().mean())
+        out |= located("refined", xy_ref, idx, time.perf_counter() - t0)
         out["refined/cnn_accuracy"] = float(
             (logits[idx].argmax(-1) == test["label"][idx]).double().mean())
-        out |= error_stats(err, "refined/err")
-        out["refined/n"] = idx.stop
-        out["refined/time_per_sample_s"] = ref_s / idx.stop
-        crlb_ref = rms(bound(idx))
-        out["refined/crlb_rmse_m"] = crlb_ref
-        out["refined/crlb_ratio"] = rms(err) / crlb_ref
         if n_inversion > 0:  # both batched, per sample
             out["time/refine_speedup_vs_inversion"] = (
                 out["inversion/time_per_sample_s"] / out["refined/time_per_sample_s"])
