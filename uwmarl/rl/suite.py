@@ -45,6 +45,7 @@ from uwmarl.rl.evaluate import REFERENCE_POLICIES, episode_rows, eval_env_config
 from uwmarl.rl.metrics import ci95, summarise
 from uwmarl.rl.registry import build_learner
 from uwmarl.utils import ConfigError
+from uwmarl.utils.io import json_safe
 
 SUITE_TAG = 0x5017E  # separates suite seed streams from training's (rl.train.epoch_seed)
 
@@ -295,7 +296,7 @@ def run_suite(policy: PolicyUnderTest, base: EnvConfig, s: SuiteConfig, *, log=N
         rows, first = run_scenario(policy, name, base, s, device=device)
         row = {"scenario": name, "policy": policy.label, "n_agents": policy.n_agents,
                **summarise(rows), **ci95(rows)}  # fmt: skip
-        row = {k: (None if isinstance(v, float) and v != v else v) for k, v in row.items()}
+        row = json_safe(row)
         out_rows.append(row)
         flat.update({f"{name}/{k}": v for k, v in row.items() if k not in ("scenario",)})
         rollouts[name] = first
