@@ -8,7 +8,8 @@ does not depend on them). Rows:
 * gradient inversion (eqs 15, 17; multi-start Levenberg-Marquardt through the ``FieldTable``):
   wall time per sample, batched over ``--inv-samples`` samples and one sample at a time;
 * the CNN's speed-up per sample over the inversion (batched inversion vs batch-1024 CNN);
-* the refinement (``refine``: ``--refine-iters`` Levenberg-Marquardt steps from two starts, here
+* the refinement (``refine``: ``--refine-iters`` Levenberg-Marquardt steps (default: the
+  ``localizer.refine_iters`` default) from two starts (plus the ``--refine-grid`` local scan), here
   the true cell's centre and a point 10 m off it, as a network that found the cell gives them),
   batched over ``--refine-samples``, and CNN + refinement per sample against the inversion.
 
@@ -31,6 +32,7 @@ from hydra import compose, initialize_config_dir
 
 from uwmarl.cli._hydra import CONF_DIR
 from uwmarl.config import register_all, to_object
+from uwmarl.localization.config import LocalizerConfig
 from uwmarl.localization.evaluate import latency
 from uwmarl.localization.experiment import DataPlan, nominal_table
 from uwmarl.localization.inversion import invert, refine, weights
@@ -51,7 +53,8 @@ def main() -> None:
     ap.add_argument("--inv-samples", type=int, default=32)
     ap.add_argument("--repeats", type=int, default=3, help="inversion runs (best is kept)")
     ap.add_argument("--refine-samples", type=int, default=1024)
-    ap.add_argument("--refine-iters", type=int, default=4)
+    ap.add_argument("--refine-iters", type=int, default=LocalizerConfig.refine_iters)
+    ap.add_argument("--refine-grid", type=int, default=LocalizerConfig.refine_grid)
     ap.add_argument("--out", default="outputs/bench/localizer.json")
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
@@ -102,7 +105,9 @@ def main() -> None:
     for _ in range(max(args.repeats, 1)):
         t0 = time.perf_counter()
         xy_r, _ = refine(lambda p: table(p, moment=mr, heading=hr), dr, wr, starts,
-                         site_m=plan.spec.site_m, iters=args.refine_iters)  # fmt: skip
+                         site_m=plan.spec.site_m, iters=args.refine_iters,
+                         local_grid=(args.refine_grid, float(plan.spec.cell_m), 2)
+                         if args.refine_grid else None)  # fmt: skip
         times.append((time.perf_counter() - t0) / nr)
     rows["refine/time_per_sample_batched_s"] = min(times)
     rows["refine/err_median_m"] = float((xy_r - test["xy"][:nr]).norm(dim=-1).median())
@@ -129,7 +134,8 @@ def main() -> None:
           f"{rows['cnn/speedup_vs_inversion_per_sample']:.0f}x (b=1024 vs batched), "
           f"{rows['cnn/speedup_b1_vs_inversion_b1']:.0f}x (b=1 vs alone)")
     print(f"refinement: {rows['refine/time_per_sample_batched_s'] * 1e3:.2f} ms/sample batched "
-          f"({nr} samples, {args.refine_iters} LM steps, 2 starts); median error "
+          f"({nr} samples, {args.refine_iters} LM steps, 2 starts, local scan "
+          f"{args.refine_grid}); median error "
           f"{rows['refine/err_median_m']:.2f} m; CNN + refinement per-sample speed-up over the "
           f"inversion: {rows['cnn_refine/speedup_vs_inversion_per_sample']:.0f}x")
     out = Path(args.out)

@@ -61,15 +61,16 @@ class LocalizerConfig:
     n_refine: int = 1000
     """Test samples whose network estimate is refined by Levenberg-Marquardt on eq 15 (beyond the
     paper: ``refined/...`` metrics, :func:`uwmarl.localization.inversion.refine`); 0 = skip."""
-    refine_iters: int = 4
+    refine_iters: int = 8
     """Levenberg-Marquardt steps of the refinement."""
     refine_cells: int = 1
     """Starts of the refinement besides the softmax-mean position: the centres of the network's
     ``refine_cells`` most probable cells (the start with the lowest final misfit wins)."""
-    refine_grid: int = 0
+    refine_grid: int = 5
     """``n > 0``: the refinement also starts from the 2 best points (log-amplitude misfit) of an
     ``n x n`` grid spanning one cell either side of the softmax-mean position (rescues estimates
-    outside eq 15's basin near the sensors; about 2.5x the cost); 0 = off."""
+    outside eq 15's basin near the sensors: on the 4 km site RMSE 1.05x instead of 3.2x the CRLB,
+    at about 2.5x the cost; README); 0 = off."""
     num_threads: int = 0
     """CPU threads for torch (0 = torch's default). 1 is fastest when other jobs share the cores:
     intra-op threads that wait on each other for a busy core slow training down many times."""

@@ -17,6 +17,7 @@ import torch
 from torch import nn
 
 from uwmarl.localization.checkpoint import checkpoint_meta, physics_mismatch, read_localizer
+from uwmarl.localization.config import LocalizerConfig
 from uwmarl.localization.dataset import (
     DatasetSpec,
     check_noise,
@@ -115,13 +116,13 @@ class EvalOptions:
     ``localizer.*`` keys of the same names): CRLB, multi-start inversion and refinement on the
     first ``n_crlb`` / ``n_inversion`` / ``n_refine`` test samples (0 skips one)."""
 
-    eval_batch_size: int = 4096
-    n_inversion: int = 100
-    n_crlb: int = 1000
-    n_refine: int = 0
-    refine_iters: int = 4
-    refine_cells: int = 1
-    refine_grid: int = 0
+    eval_batch_size: int = LocalizerConfig.eval_batch_size
+    n_inversion: int = LocalizerConfig.n_inversion
+    n_crlb: int = LocalizerConfig.n_crlb
+    n_refine: int = LocalizerConfig.n_refine
+    refine_iters: int = LocalizerConfig.refine_iters
+    refine_cells: int = LocalizerConfig.refine_cells
+    refine_grid: int = LocalizerConfig.refine_grid
 
     @classmethod
     def from_config(cls, loc) -> EvalOptions:
