@@ -122,6 +122,12 @@ class RewardConfig:
     mate_margin_m: float = 0.0
     """Beyond the paper (0 = off): add to r_A a graded team-mate penalty, ``-collision_scale``
     at hull contact falling linearly to 0 at this hull-to-hull gap in m."""
+    termination_penalty: float = 0.0
+    """Beyond the paper (0 = off): subtracted from r_A of each AUV whose contact or site exit
+    ends the episode (only where that event terminates: ``terminate_on_collision`` /
+    ``terminate_on_exit``). Eq 21 alone charges a contact a few steps of ``collision_scale``;
+    without the ``paper`` variant's constant per-step offsets, staying in the episode is worth
+    little until the AUVs track, so ending it is nearly free. Raw units, like the other scales."""
     team: bool = False
     """If true every agent gets the team mean of the per-agent terms (plus the shared r_C)."""
     scale: float = 1.0

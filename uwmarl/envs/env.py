@@ -303,8 +303,8 @@ class AUVTrackingEnv(EnvBase):
         self._t = self._t + 1
         self._tgt = self.motion.step(self._tgt, eta[..., :2], self.rng)
         geo = self._geometry(self._sim())
-        rew = self._reward(geo)
         collided = self._collided(geo)
+        rew = self._reward(geo, self._ended(collided, exited))
         within = self._respawn_captured(eta, geo)
         self._was_within = within
         self._prev_dist = geo["d_tgt"]
@@ -365,13 +365,26 @@ class AUVTrackingEnv(EnvBase):
         self._eta, self._nu = eta, nu
         return eta, exited
 
-    def _reward(self, geo: dict) -> torch.Tensor:
-        """Eq 25 per AUV (B, N, 1) from eqs 21-24 (with the optional graded mate penalty)."""
+    def _ended(self, collided: torch.Tensor, exited: torch.Tensor) -> torch.Tensor:
+        """(B, N) flags: this AUV's contact or site exit ends the episode this step."""
+        cfg = self.config
+        ended = torch.zeros_like(collided)
+        if cfg.terminate_on_collision:
+            ended = ended | collided
+        if cfg.terminate_on_exit:
+            ended = ended | exited
+        return ended
+
+    def _reward(self, geo: dict, ended: torch.Tensor) -> torch.Tensor:
+        """Eq 25 per AUV (B, N, 1) from eqs 21-24 (with the optional graded mate penalty and
+        the optional termination penalty on the AUVs whose contact or exit ends the episode)."""
         cfg, rc = self.config, self.config.reward
         d_tgt = geo["d_tgt"]
         r_a = reward.collision_reward(torch.minimum(geo["min_obs"], geo["min_mate"]),
                                       cfg.safe_distance_m, scale=rc.collision_scale,
                                       max_ratio=rc.max_ratio, variant=rc.variant)  # fmt: skip
+        if rc.termination_penalty > 0:
+            r_a = r_a - rc.termination_penalty * ended.to(r_a.dtype)
         if rc.mate_margin_m > 0 and self.n_agents > 1:
             gap = geo["min_mate"] - 2 * cfg.auv.radius_m
             r_a = r_a + reward.proximity_penalty(gap, rc.mate_margin_m, scale=rc.collision_scale)
