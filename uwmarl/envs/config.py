@@ -217,6 +217,15 @@ class EnvConfig:
     """Obstacle centres (x, y) in m (Table I)."""
     obstacle_radius_m: float = 2.0
     """Obstacle radius in m (not given in the paper)."""
+    obstacle_layout: str = "fixed"
+    """``fixed``: the obstacles are ``obstacles_m``. ``random`` (beyond the paper, a training
+    option): every seed of the env (``set_seed``: once per training epoch) draws a fresh layout of
+    ``len(obstacles_m)`` obstacles from its own stream of that seed, uniform inside the site with
+    ``layout_min_gap_m`` between surfaces and to the walls, so a policy cannot memorise one
+    layout."""
+    layout_min_gap_m: float = 3.0
+    """``obstacle_layout=random``: surface-to-surface gap between obstacles and to the walls, at
+    least (m; Table I's layout has 3 m to the nearest wall)."""
     safe_distance_m: float = 1.5
     """Safe distance l_min in m (Table I, eq 21)."""
     target_distance_m: float = 2.5

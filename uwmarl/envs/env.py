@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import warnings
 
+import numpy as np
 import torch
 from tensordict import TensorDict, TensorDictBase
 from torchrl.envs import EnvBase
@@ -36,6 +37,8 @@ from uwmarl.envs.validate import validate_env_config
 from uwmarl.utils import ConfigError
 
 #: :class:`~uwmarl.envs.scene.Scene` constants that are also plain env attributes
+LAYOUT_TAG = 0x1A70  # the stream of ``obstacle_layout=random`` layouts within an env seed
+
 SCENE_ATTRIBUTES = ("bounds", "centres", "radii", "n_obstacles", "site_centre", "half",
                     "diagonal", "noise_db", "detection_range_m", "link_range_m", "obs_layout",
                     "obs_dim", "state_dim")  # fmt: skip
@@ -150,6 +153,28 @@ class AUVTrackingEnv(EnvBase):
         rng.manual_seed(int(seed) if seed is not None else 0)
         self.rng = rng
         self._pool = None  # initial states already drawn came from the old seed
+        if self.config.obstacle_layout == "random" and self.n_obstacles:
+            self.set_layout(self.draw_layout(int(seed) if seed is not None else 0))
+
+    def draw_layout(self, seed: int) -> list[list[float]]:
+        """The ``obstacle_layout=random`` layout of ``seed``: its own stream (``LAYOUT_TAG``), so
+        the env's generator and every other draw stay as they are with a fixed layout."""
+        cfg = self.config
+        rng = np.random.default_rng(np.random.SeedSequence([int(seed) & (2**63 - 1), LAYOUT_TAG]))
+        lay = scenario.random_layout(rng, self.n_obstacles, cfg.obstacle_radius_m, cfg.site_m,
+                                     cfg.layout_min_gap_m)  # fmt: skip
+        if lay is None:
+            raise ConfigError(f"env.layout_min_gap_m={cfg.layout_min_gap_m}: no layout of "
+                              f"{self.n_obstacles} obstacles fits the site {cfg.site_m}")
+        return lay
+
+    def set_layout(self, obstacles_m) -> None:
+        """Move the obstacles to ``obstacles_m`` (K (x, y) centres in m, K unchanged); takes effect
+        from the next reset (initial states drawn for the old layout are discarded)."""
+        centres = torch.tensor(obstacles_m, dtype=torch.float32, device=self.device).reshape(-1, 2)
+        self._scene = self._scene.with_layout(centres)
+        self.centres = self.arena.centres = self._scene.centres
+        self._pool = None
 
     # ------------------------------------------------------------------ geometry / observation
 

@@ -145,3 +145,43 @@ def sample_random_starts(
     ) * math.pi
     return auv_xy, heading, target_xy
 
+
+
+# ----------------------------------------------------------------------------- obstacle layouts
+
+
+def layout_margin_m(radius_m: float, site_m, min_gap_m: float) -> float | None:
+    """Centre margin to the walls for layouts with ``min_gap_m`` surface gaps, or ``None`` when
+    the site has no room for one obstacle."""
+    x0, x1, y0, y1 = (float(v) for v in site_m)
+    margin = float(radius_m) + float(min_gap_m)
+    return None if x1 - x0 <= 2 * margin or y1 - y0 <= 2 * margin else margin
+
+
+def draw_layout(rng, k: int, radius_m: float, site_m, min_gap_m: float):
+    """One candidate layout of ``k`` discs of ``radius_m`` from a ``numpy.random.Generator``:
+    (k, 2) centres uniform inside the site ``min_gap_m`` + radius from the walls, or ``None`` when
+    two surfaces are closer than ``min_gap_m`` (the caller draws again). The draw order (k x, then
+    k y) is part of the contract: seeded layouts are reproducible across versions."""
+    import numpy as np
+
+    x0, x1, y0, y1 = (float(v) for v in site_m)
+    margin = layout_margin_m(radius_m, site_m, min_gap_m)
+    c = np.stack([rng.uniform(x0 + margin, x1 - margin, k),
+                  rng.uniform(y0 + margin, y1 - margin, k)], -1)  # fmt: skip
+    if k > 1:
+        gaps = np.linalg.norm(c[:, None] - c[None], axis=-1) + np.eye(k) * 1e9
+        if gaps.min() < 2 * radius_m + min_gap_m:
+            return None
+    return c
+
+
+def random_layout(rng, k: int, radius_m: float, site_m, min_gap_m: float,
+                  max_tries: int = 100_000) -> list[list[float]] | None:
+    """The first valid :func:`draw_layout` (centres rounded to mm), or ``None`` after
+    ``max_tries`` draws."""
+    for _ in range(max_tries):
+        c = draw_layout(rng, k, radius_m, site_m, min_gap_m)
+        if c is not None:
+            return [[round(float(x), 3), round(float(y), 3)] for x, y in c]
+    return None

@@ -7,7 +7,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import torch
 from torch import Tensor
@@ -107,6 +107,18 @@ class Scene:
             auv_starts=t(cfg.auv_starts_m[:n]).reshape(-1, 2), target_start=t(cfg.target_start_m),
             eye=eye, mate_idx=mate_idx, obs_layout=layout,
             obs_dim=max(sl.stop for sl in layout.values()), state_dim=7 * n + 6 + 3 * k,
-            static_state=torch.cat([(centres - site_centre) / half, (radii / half)[:, None]],
-                                   -1).reshape(-1),
+            static_state=_static_state(centres, radii, site_centre, half),
         )  # fmt: skip
+
+    def with_layout(self, centres: Tensor) -> Scene:
+        """The same scene with the obstacles moved to ``centres`` (K, 2), K unchanged."""
+        if tuple(centres.shape) != tuple(self.centres.shape):
+            raise ValueError(f"a layout of shape {tuple(self.centres.shape)} is needed, "
+                             f"got {tuple(centres.shape)}")  # fmt: skip
+        return replace(self, centres=centres, static_state=_static_state(
+            centres, self.radii, self.site_centre, self.half))
+
+
+def _static_state(centres: Tensor, radii: Tensor, site_centre: Tensor, half: float) -> Tensor:
+    """(3 K,) normalised obstacle centres and radii: the obstacle part of the global state."""
+    return torch.cat([(centres - site_centre) / half, (radii / half)[:, None]], -1).reshape(-1)

@@ -8,6 +8,7 @@ from __future__ import annotations
 import math
 
 from uwmarl.envs.config import EnvConfig
+from uwmarl.envs.scenario import layout_margin_m
 from uwmarl.envs.reward import EXPLORATION_MODES, REWARD_VARIANTS
 from uwmarl.envs.target_feed import SOURCES, estimator_names
 from uwmarl.envs.target_motion import TARGET_MOTIONS
@@ -16,6 +17,7 @@ from uwmarl.utils import ConfigError
 MAX_AGENTS = 8
 ACTION_MODES = ("direct", "residual")
 NONFINITE_ACTIONS = ("error", "zero")
+OBSTACLE_LAYOUTS = ("fixed", "random")
 INTEGRATORS = ("euler", "semi_implicit")
 
 
@@ -79,6 +81,15 @@ def validate_env_config(
         xy = _vec(f"obstacles_m[{i}]", c, 2)
         if not inside(xy):
             _fail(f"obstacles_m[{i}]", f"= {list(c)} lies outside the site {cfg.site_m}")
+    _one_of("obstacle_layout", cfg.obstacle_layout, OBSTACLE_LAYOUTS)
+    _positive("layout_min_gap_m", cfg.layout_min_gap_m)
+    if cfg.obstacle_layout == "random" and not cfg.random_start:
+        _fail("obstacle_layout", "= 'random' needs random_start=true (fixed starts could lie "
+                                 "inside a drawn obstacle)")
+    if (cfg.obstacle_layout == "random" and cfg.obstacles_m
+            and layout_margin_m(cfg.obstacle_radius_m, cfg.site_m, cfg.layout_min_gap_m) is None):
+        _fail("layout_min_gap_m", f"= {cfg.layout_min_gap_m} leaves no room for an obstacle of "
+                                  f"radius {cfg.obstacle_radius_m} in the site {cfg.site_m}")
     for key in ("safe_distance_m", "target_distance_m"):
         _positive(key, getattr(cfg, key))
     _nonneg("respawn_min_dist_m", cfg.respawn_min_dist_m)

@@ -37,7 +37,7 @@ import numpy as np
 import torch
 from scipy.optimize import linear_sum_assignment
 
-from uwmarl.envs import AUVTrackingEnv
+from uwmarl.envs import AUVTrackingEnv, scenario
 from uwmarl.envs.config import EnvConfig
 from uwmarl.rl.checkpoint import load_checkpoint, spec_sizes, trained_action_space
 from uwmarl.rl.config import SuiteConfig
@@ -111,11 +111,9 @@ def draw_layouts(base: EnvConfig, s: SuiteConfig) -> list[list[list[float]]]:
     inside the site with ``layout_min_gap_m`` to the walls and between surfaces, each at least
     ``layout_min_shift_m`` from the base layout (rejection sampling)."""
     k, r = len(base.obstacles_m), float(base.obstacle_radius_m)
-    x0, x1, y0, y1 = (float(v) for v in base.site_m)
-    margin = r + s.layout_min_gap_m
     if k == 0:
         return [[] for _ in range(s.n_layouts)]
-    if x1 - x0 <= 2 * margin or y1 - y0 <= 2 * margin:
+    if scenario.layout_margin_m(r, base.site_m, s.layout_min_gap_m) is None:
         raise ConfigError(f"suite.layout_min_gap_m={s.layout_min_gap_m} leaves no room for "
                           f"obstacles in env.site_m={list(base.site_m)}")  # fmt: skip
     rng = np.random.default_rng(scenario_seed(s.seed, "layouts_draw"))
@@ -123,10 +121,8 @@ def draw_layouts(base: EnvConfig, s: SuiteConfig) -> list[list[list[float]]]:
     for _ in range(100_000):
         if len(layouts) == s.n_layouts:
             return layouts
-        c = np.stack([rng.uniform(x0 + margin, x1 - margin, k),
-                      rng.uniform(y0 + margin, y1 - margin, k)], -1)  # fmt: skip
-        gaps = np.linalg.norm(c[:, None] - c[None], axis=-1) + np.eye(k) * 1e9
-        if gaps.min() < 2 * r + s.layout_min_gap_m:
+        c = scenario.draw_layout(rng, k, r, base.site_m, s.layout_min_gap_m)
+        if c is None:
             continue
         cand = [[round(float(x), 3), round(float(y), 3)] for x, y in c]
         if layout_shift_m(cand, base.obstacles_m) < s.layout_min_shift_m:
