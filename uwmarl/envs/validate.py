@@ -8,8 +8,8 @@ from __future__ import annotations
 import math
 
 from uwmarl.envs.config import EnvConfig
-from uwmarl.envs.scenario import layout_margin_m
 from uwmarl.envs.reward import EXPLORATION_MODES, REWARD_VARIANTS
+from uwmarl.envs.scenario import layout_margin_m
 from uwmarl.envs.target_feed import SOURCES, estimator_names
 from uwmarl.envs.target_motion import TARGET_MOTIONS
 from uwmarl.utils import ConfigError
