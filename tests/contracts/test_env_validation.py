@@ -32,6 +32,12 @@ BAD = [
     (dict(auv_starts_m=[[-20.0, 10.0], [0.0, 0.0]]), "env.auv_starts_m[0]"),
     (dict(n_agents=3, auv_starts_m=[[0.0, 0.0], [3.0, 0.0]]), "env.auv_starts_m needs"),
     (dict(max_steps=0), "env.max_steps"),
+    (dict(reward=RewardConfig(termination_penalty=-1.0)), "env.reward.termination_penalty"),
+    (dict(obstacle_layout="shuffled"), "env.obstacle_layout must be one of"),
+    (dict(obstacle_layout="random"), "env.obstacle_layout = 'random' needs random_start=true"),
+    (dict(obstacle_layout="random", random_start=True, layout_min_gap_m=30.0),
+     "env.layout_min_gap_m = 30.0 leaves no room"),
+    (dict(layout_min_gap_m=0.0), "env.layout_min_gap_m must be > 0"),
 ]
 
 

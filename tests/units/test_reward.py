@@ -105,3 +105,32 @@ def test_mate_margin_changes_only_the_close_agents_reward():
     gap = 3.5 - 1.0
     want = rewards[0] - 500.0 * (1 - gap / 4.0)
     assert torch.allclose(rewards[2], want, atol=0.5)  # the AUVs barely move in one step
+
+
+@pytest.mark.parametrize("terminate_on_exit", [True, False])
+def test_termination_penalty_charges_only_the_agent_that_ends_the_episode(terminate_on_exit):
+    from torchrl.envs.utils import step_mdp
+
+    from uwmarl.envs import AUVTrackingEnv
+    from uwmarl.envs.config import EnvConfig, RewardConfig
+
+    # AUV 0 starts 0.1 m inside the east wall and drives east: it leaves the site on step 2
+    rewards, ended = [], []
+    for penalty in (0.0, 1.0e4):
+        cfg = EnvConfig(auv_starts_m=[[24.9, 0.0], [0.0, -20.0]],
+                        terminate_on_exit=terminate_on_exit,
+                        reward=RewardConfig(termination_penalty=penalty))  # fmt: skip
+        env = AUVTrackingEnv(cfg, num_envs=1)
+        td, per_step = env.reset(), []
+        for _ in range(2):
+            out = env.step(td.set(("agents", "action"), torch.tensor([[[1.0, 0.0], [0.0, 0.0]]])))
+            per_step.append(out["next", "agents", "reward"][0, :, 0])
+            td = step_mdp(out)
+        rewards.append(torch.stack(per_step))
+        ended.append(bool(out["next", "terminated"].item()))
+    assert ended == [terminate_on_exit] * 2
+    diff = rewards[1] - rewards[0]
+    want = torch.zeros(2, 2)
+    if terminate_on_exit:
+        want[1, 0] = -1.0e4  # the exiting AUV, on the terminating step only
+    assert torch.equal(diff, want)
