@@ -52,3 +52,36 @@ def test_pipeline_site_mismatch_is_one_line(tmp_path):
     assert res.returncode == 2
     lines = res.stderr.strip().splitlines()
     assert len(lines) == 1 and "data.site_m" in lines[0]
+
+
+def test_pipeline_trains_with_the_localizer_in_the_loop(tmp_path):
+    # Algorithm 1 as written: the policy trains on the localizer's estimate (every 10 steps) and
+    # is evaluated at refresh 1 (the default) and 5
+    res = _run(tmp_path, "pipeline.train_source=localizer", "pipeline.extra_refresh=[5]")
+    assert res.returncode == 0, res.stderr[-2000:]
+    m = json.loads((tmp_path / "metrics.json").read_text())
+    assert m["train_source"] == "localizer" and m["train_refresh_every"] == 10
+    for prefix in ("fused", "fused_r5", "heuristic_fused_r5", "truth"):
+        assert 0.0 <= m[f"{prefix}/table1/track_ratio"] <= 1.0
+    import torch
+
+    ckpt = torch.load(tmp_path / "policy" / "checkpoint.pt", weights_only=False)
+    src = ckpt["env"]["source"]
+    assert src["kind"] == "localizer" and src["localizer"]["refresh_every"] == 10
+    assert src["localizer"]["checkpoint"] == m["localizer_checkpoint"]
+    table = (tmp_path / "suite.md").read_text()
+    assert "| table1 | masac (localizer, refresh 5) |" in table
+    assert "| table1 | heuristic (localizer, refresh 1) |" in table
+
+
+@pytest.mark.parametrize(("override", "key"), [
+    ("pipeline.train_source=oracle", "pipeline.train_source"),
+    ("pipeline.extra_refresh=[5,0]", "pipeline.extra_refresh[1]"),
+    ("pipeline.extra_refresh=[5,5]", "pipeline.extra_refresh"),
+    ("pipeline.train_refresh_every=0", "pipeline.train_refresh_every"),
+])
+def test_pipeline_bad_fusion_settings_are_one_line(tmp_path, override, key):
+    res = _run(tmp_path, override)
+    assert res.returncode == 2, res.stderr[-2000:]
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and key in lines[0]

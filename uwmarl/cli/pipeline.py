@@ -14,12 +14,14 @@
 Writes into the run folder: ``policy/`` (a full ``uwmarl-train`` run folder: ``run.json``,
 ``tb/``, ``history.json``, ``checkpoint.pt``), ``localizer/``, ``suite.md`` (the table),
 ``metrics.json`` (flat: ``localizer/...``, ``<variant>/<scenario>/<metric>`` for the variants
-``fused``, ``truth``, ``heuristic_fused``, ``heuristic_truth``), ``trajectory.png`` (the fused
+``fused``, ``truth``, ``heuristic_fused``, ``heuristic_truth``, and ``fused_r<k>`` /
+``heuristic_fused_r<k>`` for each ``pipeline.extra_refresh`` k), ``trajectory.png`` (the fused
 Table I episode, as Fig 8; the episode itself in ``trajectory.npz``) and ``trajectory.gif``.
 
     uwmarl-pipeline                                  # ~30-45 min on 2 CPU cores
     uwmarl-pipeline profile=quick                    # smoke run, ~1 min
     uwmarl-pipeline pipeline.localizer_checkpoint=PATH pipeline.policy_checkpoint=PATH
+    uwmarl-pipeline pipeline.train_source=localizer pipeline.extra_refresh=[5,10]   # Algorithm 1
 """
 
 from __future__ import annotations

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import ClassVar
 
 from uwmarl.config import register
@@ -22,6 +22,14 @@ class PipelineConfig:
     """Training positions of the localizer run (``None``: ``data.n_train``)."""
     refresh_every: int = 1
     """Env steps between localizer estimates (the estimate is held in between)."""
+    extra_refresh: list[int] = field(default_factory=list)
+    """More refresh intervals to evaluate the fused policy and the tracker at (variants
+    ``fused_r<k>`` / ``heuristic_fused_r<k>``), e.g. ``[5, 10]``."""
+    train_source: str = "truth"
+    """Target position the policy trains on: ``truth`` or ``localizer`` (Algorithm 1 as written:
+    the trained localizer's estimate, every ``train_refresh_every`` steps, during RL training)."""
+    train_refresh_every: int = 10
+    """``train_source=localizer``: env steps between estimates during training."""
     suite_episodes: int | None = None
     """Episodes per suite scenario (``None``: ``suite.episodes``; ``profile=quick`` shrinks it)."""
     suite_horizon: int | None = None
@@ -32,7 +40,10 @@ class PipelineConfig:
 
     RANGES: ClassVar[dict[str, str]] = {
         "localizer_epochs": "[1,)", "localizer_n_train": "[1,)", "refresh_every": "[1,)",
-        "threads": "[1,)", "suite_episodes": "[2,)", "suite_horizon": "[1,)"}  # fmt: skip
+        "threads": "[1,)", "train_refresh_every": "[1,)", "suite_episodes": "[2,)", "suite_horizon": "[1,)"}  # fmt: skip
+
+
+TRAIN_SOURCES = ("truth", "localizer")
 
 
 register("pipeline", PipelineConfig)

@@ -25,9 +25,32 @@ from uwmarl.utils.io import atomic_write_bytes, atomic_write_json, atomic_write_
 #: the localizer metrics the fusion run reports next to the suite
 LOCALIZER_KEYS = ("test/accuracy", "test/err_mean_median_m", "test/err_mean_p90_m",
                   "test/err_mean_rmse_m", "crlb/rmse_m")  # fmt: skip
-#: (variant, policy "pol" or "heuristic", target source "fused" or "truth")
+#: (variant, policy "pol" or "heuristic", target source "fused" or "truth"); each of
+#: ``pipeline.extra_refresh`` adds ``fused_r<k>`` and ``heuristic_fused_r<k>`` (see :func:`variants`)
 VARIANTS = (("fused", "pol", "fused"), ("truth", "pol", "truth"),
             ("heuristic_fused", "heuristic", "fused"), ("heuristic_truth", "heuristic", "truth"))
+
+
+def variants(pipe) -> tuple[tuple[str, str, str], ...]:
+    """:data:`VARIANTS` plus the two fused variants of every extra refresh interval."""
+    extra = tuple(v for k in pipe.extra_refresh
+                  for v in ((f"fused_r{k}", "pol", f"fused_r{k}"),
+                            (f"heuristic_fused_r{k}", "heuristic", f"fused_r{k}")))  # fmt: skip
+    return VARIANTS + extra
+
+
+def check_pipeline(pipe) -> None:
+    """One-line errors for the settings the schema's ranges do not cover."""
+    from uwmarl.fusion.config import TRAIN_SOURCES
+
+    if pipe.train_source not in TRAIN_SOURCES:
+        raise ConfigError(f"pipeline.train_source={pipe.train_source!r}; choose from "
+                          f"{list(TRAIN_SOURCES)}")  # fmt: skip
+    for i, k in enumerate(pipe.extra_refresh):
+        if not isinstance(k, int) or isinstance(k, bool) or k < 1:
+            raise ConfigError(f"pipeline.extra_refresh[{i}] must be an integer >= 1, got {k!r}")
+    if len(set(pipe.extra_refresh)) != len(pipe.extra_refresh):
+        raise ConfigError(f"pipeline.extra_refresh={list(pipe.extra_refresh)} repeats a value")
 
 
 def train_localizer(pipe, loc, data, physics, *, seed: int, out: Path,
@@ -105,27 +128,38 @@ def run_fusion(*, pipe, suite, loc, data, physics, algorithm, env, train, evalua
         suite = dataclasses.replace(suite, episodes=pipe.suite_episodes)
     if pipe.suite_horizon is not None:
         suite = dataclasses.replace(suite, horizon=pipe.suite_horizon)
+    check_pipeline(pipe)
     check_sites(eval_env, data)  # before any training
+    if pipe.train_source == "localizer":
+        check_sites(env, data)
     loc_ckpt, loc_metrics = train_localizer(pipe, loc, data, physics, seed=seed,
                                             out=out / "localizer", device=device)  # fmt: skip
     configs = {"fused": fused_env_config(eval_env, data, physics, refresh_every=pipe.refresh_every,
                                          checkpoint=loc_ckpt)}  # checks the sensors first
     configs["truth"] = dataclasses.replace(configs["fused"], source=eval_env.source)
+    for k in pipe.extra_refresh:
+        configs[f"fused_r{k}"] = fused_env_config(eval_env, data, physics, refresh_every=k,
+                                                  checkpoint=loc_ckpt)  # fmt: skip
+    if pipe.train_source == "localizer":  # Algorithm 1: the estimate feeds training too
+        env = fused_env_config(env, data, physics, refresh_every=pipe.train_refresh_every,
+                               checkpoint=loc_ckpt)  # fmt: skip
     pol_ckpt = train_policy(pipe, algorithm, env, train, evaluation, seed=seed,
                             out=out / "policy", device=device)  # fmt: skip
     policies = {"pol": checkpoint_policy_under_test(pol_ckpt, device=device)}
     policies["heuristic"] = reference_policy_under_test("heuristic", policies["pol"].n_agents)
     metrics = {"localizer_checkpoint": loc_ckpt, "policy_checkpoint": pol_ckpt,
-               "refresh_every": pipe.refresh_every,
+               "refresh_every": pipe.refresh_every, "train_source": pipe.train_source,
+               **({"train_refresh_every": pipe.train_refresh_every}
+                  if pipe.train_source == "localizer" else {}),
                **{f"localizer/{k}": loc_metrics[k] for k in LOCALIZER_KEYS
                   if k in loc_metrics}}  # fmt: skip
     tables, fig = [], None
-    for variant, who, source in VARIANTS:
+    for variant, who, source in variants(pipe):
         log(f"-- {variant}")
         rows, flat, rollouts = run_suite(policies[who], configs[source], suite, log=log,
                                          device=device)  # fmt: skip
         for r in rows:
-            r["policy"] = f"{policies[who].label} ({'localizer' if source == 'fused' else 'truth'})"
+            r["policy"] = f"{policies[who].label} ({_source_label(source, pipe)})"
         tables += rows
         metrics.update({f"{variant}/{k}": v for k, v in flat.items()})
         if variant == "fused" and "table1" in rollouts:
@@ -139,6 +173,14 @@ def run_fusion(*, pipe, suite, loc, data, physics, algorithm, env, train, evalua
         write_fig8(fig, out, label=policies["pol"].label, dt_s=configs["fused"].auv.dt_s)
     log(table.rstrip("\n"))
     return metrics
+
+
+def _source_label(source: str, pipe) -> str:
+    if source == "truth":
+        return "truth"
+    if source == "fused":
+        return "localizer" if not pipe.extra_refresh else f"localizer, refresh {pipe.refresh_every}"
+    return f"localizer, refresh {source.removeprefix('fused_r')}"
 
 
 def write_fig8(rollout_scene, out: Path, *, label: str, dt_s: float) -> None:
