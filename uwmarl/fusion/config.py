@@ -40,7 +40,8 @@ class PipelineConfig:
 
     RANGES: ClassVar[dict[str, str]] = {
         "localizer_epochs": "[1,)", "localizer_n_train": "[1,)", "refresh_every": "[1,)",
-        "threads": "[1,)", "train_refresh_every": "[1,)", "suite_episodes": "[2,)", "suite_horizon": "[1,)"}  # fmt: skip
+        "threads": "[1,)", "train_refresh_every": "[1,)", "suite_episodes": "[2,)",
+        "suite_horizon": "[1,)"}  # fmt: skip
 
 
 TRAIN_SOURCES = ("truth", "localizer")

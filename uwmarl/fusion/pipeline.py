@@ -25,8 +25,8 @@ from uwmarl.utils.io import atomic_write_bytes, atomic_write_json, atomic_write_
 #: the localizer metrics the fusion run reports next to the suite
 LOCALIZER_KEYS = ("test/accuracy", "test/err_mean_median_m", "test/err_mean_p90_m",
                   "test/err_mean_rmse_m", "crlb/rmse_m")  # fmt: skip
-#: (variant, policy "pol" or "heuristic", target source "fused" or "truth"); each of
-#: ``pipeline.extra_refresh`` adds ``fused_r<k>`` and ``heuristic_fused_r<k>`` (see :func:`variants`)
+#: (variant, policy "pol" or "heuristic", target source "fused" or "truth"); each k of
+#: ``pipeline.extra_refresh`` adds ``fused_r<k>`` and ``heuristic_fused_r<k>`` (:func:`variants`)
 VARIANTS = (("fused", "pol", "fused"), ("truth", "pol", "truth"),
             ("heuristic_fused", "heuristic", "fused"), ("heuristic_truth", "heuristic", "truth"))
 
