@@ -49,11 +49,11 @@ def _steps_for(b: int) -> int:
     return {1: 300, 64: 200, 1024: 60, 4096: 20}.get(b, 50)
 
 
-def make_uwmarl(b: int, source: str = "truth", terminate: bool = True):
+def make_uwmarl(b: int, source: str = "truth", terminate: bool = True, compile: bool = False):
     from uwmarl.envs import AUVTrackingEnv, EnvConfig
-    from uwmarl.envs.config import LocalizerConfig, SourceConfig, TargetConfig
+    from uwmarl.envs.config import LocalizerFeedConfig, SourceConfig, TargetConfig
 
-    loc = LocalizerConfig(n_lines=4, sensors_per_line=10, refresh_every=10)
+    loc = LocalizerFeedConfig(n_lines=4, sensors_per_line=10, refresh_every=10)
 
     cfg = EnvConfig(
         n_agents=2,
@@ -63,6 +63,7 @@ def make_uwmarl(b: int, source: str = "truth", terminate: bool = True):
         source=SourceConfig(kind=source, localizer=loc),
         terminate_on_collision=terminate,
         terminate_on_exit=terminate,
+        compile=compile,
     )
     return AUVTrackingEnv(cfg, num_envs=b, seed=0)
 
@@ -82,6 +83,7 @@ def main() -> None:
     p.add_argument("--repeats", type=int, default=5)
     p.add_argument("--localizer", action="store_true", help="also time the localizer source")
     p.add_argument("--no-vmas", action="store_true")
+    p.add_argument("--no-compile", action="store_true", help="skip the env.compile=true column")
     args = p.parse_args()
     torch.set_num_threads(args.threads)
     torch.manual_seed(0)
@@ -92,6 +94,8 @@ def main() -> None:
     cols = ["B", "uwmarl steps/s"]
     if not args.no_vmas:
         cols += ["VMAS navigation steps/s", "ratio", "uwmarl no-termination steps/s", "ratio"]
+    if not args.no_compile:
+        cols += ["uwmarl compiled steps/s"] + ([] if args.no_vmas else ["ratio"])
     if args.localizer:
         cols += ["uwmarl + localizer steps/s"]
     print("| " + " | ".join(cols) + " |")
@@ -101,6 +105,8 @@ def main() -> None:
         if not args.no_vmas:
             envs["vmas"] = make_vmas(b)
             envs["noterm"] = make_uwmarl(b, terminate=False)
+        if not args.no_compile:
+            envs["compiled"] = make_uwmarl(b, compile=True)
         if args.localizer:
             envs["localizer"] = make_uwmarl(b, "localizer")
         sps = _compare(envs, _steps_for(b), args.repeats)
@@ -108,6 +114,10 @@ def main() -> None:
         if not args.no_vmas:
             row += [f"{sps['vmas']:,.0f}", f"{sps['uwmarl'] / sps['vmas']:.2f}x",
                     f"{sps['noterm']:,.0f}", f"{sps['noterm'] / sps['vmas']:.2f}x"]
+        if not args.no_compile:
+            row += [f"{sps['compiled']:,.0f}"]
+            if not args.no_vmas:
+                row += [f"{sps['compiled'] / sps['vmas']:.2f}x"]
         if args.localizer:
             row += [f"{sps['localizer']:,.0f}"]
         print("| " + " | ".join(row) + " |", flush=True)

@@ -271,6 +271,10 @@ class EnvConfig:
     estimate, between hulls, or from the hull to the obstacle surface (m). The base layout
     normalises positions by the site half-width (1 m = 0.04), too coarse for a network to resolve
     the last metre before a contact; this block resolves it."""
+    compile: bool = False
+    """``torch.compile`` the step's kernels (dynamics, geometry, observation, reward, target
+    steering; :mod:`uwmarl.envs.kernels`): faster at large B, results equal to eager ones to float
+    rounding (not bit for bit); the first step compiles (~10-30 s, a C++ compiler on CPU)."""
     nonfinite_action: str = "error"
     """A NaN or infinite action: ``error`` (one-line error naming the agent and the env index) or
     ``zero`` (that entry acts as 0; ``AUVTrackingEnv.nonfinite_actions`` counts them and a warning

@@ -26,9 +26,10 @@ import torch
 from tensordict import TensorDict, TensorDictBase
 from torchrl.envs import EnvBase
 
-from uwmarl.envs import dynamics, observation, reward, scenario
+from uwmarl.envs import observation, scenario
 from uwmarl.envs.config import EnvConfig
 from uwmarl.envs.heuristic import HeuristicTracker
+from uwmarl.envs.kernels import Kernels, make_kernels
 from uwmarl.envs.scene import Scene, observation_layout
 from uwmarl.envs.specs import make_specs
 from uwmarl.envs.target_feed import SOURCES, TargetEstimator, TargetSource
@@ -37,6 +38,7 @@ from uwmarl.envs.validate import validate_env_config
 from uwmarl.utils import ConfigError
 
 #: :class:`~uwmarl.envs.scene.Scene` constants that are also plain env attributes
+EAGER_KERNELS = make_kernels(False)
 LAYOUT_TAG = 0x1A70  # the stream of ``obstacle_layout=random`` layouts within an env seed
 
 SCENE_ATTRIBUTES = ("bounds", "centres", "radii", "n_obstacles", "site_centre", "half",
@@ -85,6 +87,8 @@ class AUVTrackingEnv(EnvBase):
         self.n_agents = n = cfg.n_agents
         self.group_map = {"agents": [f"auv_{i}" for i in range(n)]}
         self._scene = sc = Scene.from_config(cfg, self.device)
+        self._kernels = make_kernels(cfg.compile)
+        self._compiled_once = False
         for name in SCENE_ATTRIBUTES:  # the scene's constants, readable as env attributes
             setattr(self, name, getattr(sc, name))
         a = cfg.auv
@@ -190,20 +194,23 @@ class AUVTrackingEnv(EnvBase):
         }
         return s if idx is None else {k: v[idx] for k, v in s.items()}
 
-    def _geometry(self, sim: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
-        return observation.geometry(sim, self._scene, self.config.sonar)
+    def _geometry(self, sim: dict[str, torch.Tensor], fn=observation.geometry) -> dict:
+        return fn(sim, self._scene, self.config.sonar)
 
     def _collided(self, geo) -> torch.Tensor:
         r = self.config.auv.radius_m
         return (geo["min_obs"] <= r) | (geo["min_mate"] <= 2 * r)
 
-    def _observe(self, sim, geo, terminated: torch.Tensor, truncated: torch.Tensor) -> TensorDict:
+    def _observe(self, sim, geo, terminated: torch.Tensor, truncated: torch.Tensor,
+                 kernels: Kernels = EAGER_KERNELS) -> TensorDict:
         """Observation, state, info and done entries for a (sub-)batch (see :mod:`.observation`)."""
         cfg = self.config
         return observation.step_output(sim, geo, self._scene, near_m=cfg.obs_near_m,
                                        radius_m=cfg.auv.radius_m,
                                        max_speed_mps=cfg.auv.max_speed_mps,
-                                       terminated=terminated, truncated=truncated)  # fmt: skip
+                                       terminated=terminated, truncated=truncated,
+                                       obs_fn=kernels.observation,
+                                       state_fn=kernels.global_state)  # fmt: skip
 
     # ------------------------------------------------------------------ reset / step
 
@@ -320,14 +327,33 @@ class AUVTrackingEnv(EnvBase):
         return torch.where(bad, 0.0, action)
 
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
+        if not self._kernels.compiled or self._compiled_once:
+            return self._advance(tensordict)
+        try:  # the first compiled step compiles the kernels
+            out = self._advance(tensordict)
+        except Exception as err:  # noqa: BLE001 - any compiler failure becomes one line
+            from torch._dynamo.exc import TorchDynamoException
+
+            inductor = getattr(getattr(torch, "_inductor", None), "exc", None)
+            known = (TorchDynamoException,) + ((inductor.InductorError,) if inductor and hasattr(
+                inductor, "InductorError") else ())
+            if not isinstance(err, known):
+                raise
+            first = str(err).strip().splitlines()[0] if str(err).strip() else ""
+            raise ConfigError(f"env.compile=true: torch.compile failed ({type(err).__name__}: "
+                              f"{first[:200]}); use env.compile=false") from None
+        self._compiled_once = True
+        return out
+
+    def _advance(self, tensordict: TensorDictBase) -> TensorDictBase:
         """act -> integrate -> move the target -> geometry -> reward -> respawn -> estimate ->
         done -> observe."""
-        cfg = self.config
+        cfg, k = self.config, self._kernels
         action = self._action(tensordict)
         eta, exited = self._integrate(action)
         self._t = self._t + 1
-        self._tgt = self.motion.step(self._tgt, eta[..., :2], self.rng)
-        geo = self._geometry(self._sim())
+        self._tgt = self.motion.step(self._tgt, eta[..., :2], self.rng, steer=k.steer)
+        geo = self._geometry(self._sim(), k.geometry)
         collided = self._collided(geo)
         rew = self._reward(geo, self._ended(collided, exited))
         within = self._respawn_captured(eta, geo)
@@ -342,7 +368,7 @@ class AUVTrackingEnv(EnvBase):
             term = term | exited.any(-1)
         trunc = (self._t >= cfg.max_steps) & ~term
 
-        out = self._observe(self._sim(), geo, term, trunc)
+        out = self._observe(self._sim(), geo, term, trunc, k)
         self._last = out.copy()  # kept for partial resets: observation entries only
         self._last.set("agents", out.get("agents").copy())
         out.get("agents").set("reward", rew)
@@ -376,7 +402,7 @@ class AUVTrackingEnv(EnvBase):
             if sc.use_force_noise:
                 sigma = sc.force_std * torch.randn(nu.shape, generator=self.rng,
                                                    device=self.device)  # fmt: skip
-            eta, nu = dynamics.auv_step(
+            eta, nu = self._kernels.auv_step(
                 eta, nu, tau, mass=sc.mass, lin_damping=sc.lin_damp, quad_damping=sc.quad_damp,
                 dt=sc.dt, max_speed=a.max_speed_mps, max_accel=a.max_accel_mps2,
                 max_yaw_rate=a.max_yaw_rate_rps, sigma=sigma,
@@ -401,26 +427,12 @@ class AUVTrackingEnv(EnvBase):
         return ended
 
     def _reward(self, geo: dict, ended: torch.Tensor) -> torch.Tensor:
-        """Eq 25 per AUV (B, N, 1) from eqs 21-24 (with the optional graded mate penalty and
-        the optional termination penalty on the AUVs whose contact or exit ends the episode)."""
-        cfg, rc = self.config, self.config.reward
-        d_tgt = geo["d_tgt"]
-        r_a = reward.collision_reward(torch.minimum(geo["min_obs"], geo["min_mate"]),
-                                      cfg.safe_distance_m, scale=rc.collision_scale,
-                                      max_ratio=rc.max_ratio, variant=rc.variant)  # fmt: skip
-        if rc.termination_penalty > 0:
-            r_a = r_a - rc.termination_penalty * ended.to(r_a.dtype)
-        if rc.mate_margin_m > 0 and self.n_agents > 1:
-            gap = geo["min_mate"] - 2 * cfg.auv.radius_m
-            r_a = r_a + reward.proximity_penalty(gap, rc.mate_margin_m, scale=rc.collision_scale)
-        r_t = reward.tracking_reward(d_tgt, cfg.target_distance_m, scale=rc.tracking_scale,
-                                     max_ratio=rc.max_ratio, variant=rc.variant)  # fmt: skip
-        r_e = reward.exploration_reward(self._prev_dist, d_tgt, scale=rc.exploration_scale,
-                                        mode=rc.exploration_mode,
-                                        full_step_m=cfg.auv.max_speed_mps * cfg.auv.dt_s)
-        rew = reward.total_reward(r_a, r_t, r_e, geo["lambda2"], eps_a=rc.eps_a, eps_t=rc.eps_t,
-                                  eps_e=rc.eps_e, eps_c=rc.eps_c, team=rc.team)  # fmt: skip
-        return (rc.scale * rew).unsqueeze(-1)
+        """Eq 25 per AUV (B, N, 1) (:func:`uwmarl.envs.reward.step_reward`)."""
+        cfg = self.config
+        return self._kernels.step_reward(
+            geo, self._prev_dist, ended, cfg.reward, safe_distance_m=cfg.safe_distance_m,
+            target_distance_m=cfg.target_distance_m, radius_m=cfg.auv.radius_m,
+            full_step_m=cfg.auv.max_speed_mps * cfg.auv.dt_s)  # fmt: skip
 
     def _respawn_captured(self, eta: torch.Tensor, geo: dict) -> torch.Tensor:
         """Count captures; with ``capture_reset``, a target held within range for

@@ -97,12 +97,13 @@ def global_state(sim: dict, own: torch.Tensor, scene: Scene, *, max_speed_mps: f
 
 
 def step_output(sim: dict, geo: dict, scene: Scene, *, near_m: float, radius_m: float,
-                max_speed_mps: float, terminated: torch.Tensor,
-                truncated: torch.Tensor) -> TensorDict:
+                max_speed_mps: float, terminated: torch.Tensor, truncated: torch.Tensor,
+                obs_fn=None, state_fn=None) -> TensorDict:
     """Observation, state, info and done entries of a (sub-)batch of b envs, as the env's specs
     lay them out. The simulator state is only ever replaced, never written in place, so its
-    tensors are handed out without copies."""
-    obs, own = observation(sim, geo, scene, near_m=near_m, radius_m=radius_m)
+    tensors are handed out without copies. ``obs_fn`` / ``state_fn`` replace :func:`observation`
+    / :func:`global_state` (the env's compiled kernels)."""
+    obs, own = (obs_fn or observation)(sim, geo, scene, near_m=near_m, radius_m=radius_m)
     eta = sim["eta"]
     b, n, dev = eta.shape[0], scene.n_agents, eta.device
     done = terminated | truncated
@@ -131,7 +132,7 @@ def step_output(sim: dict, geo: dict, scene: Scene, *, near_m: float, radius_m: 
     }, batch_size=(b,), device=dev)  # fmt: skip
     return new({
         "agents": agents,
-        "state": global_state(sim, own, scene, max_speed_mps=max_speed_mps),
+        "state": (state_fn or global_state)(sim, own, scene, max_speed_mps=max_speed_mps),
         "info": info,
         "done": done.unsqueeze(-1),
         "terminated": terminated.unsqueeze(-1),

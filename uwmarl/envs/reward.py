@@ -105,3 +105,28 @@ def total_reward(
     if team:
         own = own.mean(-1, keepdim=True).expand_as(own)
     return own + eps_c * r_c.unsqueeze(-1)
+
+
+def step_reward(geo: dict, prev_dist_m: Tensor, ended: Tensor, rc, *, safe_distance_m: float,
+                target_distance_m: float, radius_m: float, full_step_m: float) -> Tensor:
+    """Eq 25 per AUV (B, N, 1) from eqs 21-24 for one env step: ``geo`` the step's geometry
+    (:func:`uwmarl.envs.observation.geometry`), ``prev_dist_m`` (B, N) the target distances
+    before it, ``ended`` (B, N) the AUVs whose contact or exit ends the episode, ``rc`` the
+    :class:`~uwmarl.envs.config.RewardConfig` (with the optional graded mate penalty and the
+    optional termination penalty)."""
+    d_tgt = geo["d_tgt"]
+    r_a = collision_reward(torch.minimum(geo["min_obs"], geo["min_mate"]), safe_distance_m,
+                           scale=rc.collision_scale, max_ratio=rc.max_ratio,
+                           variant=rc.variant)  # fmt: skip
+    if rc.mate_margin_m > 0 and d_tgt.shape[-1] > 1:
+        r_a = r_a + proximity_penalty(geo["min_mate"] - 2 * radius_m, rc.mate_margin_m,
+                                      scale=rc.collision_scale)  # fmt: skip
+    if rc.termination_penalty > 0:
+        r_a = r_a - rc.termination_penalty * ended.to(r_a.dtype)
+    r_t = tracking_reward(d_tgt, target_distance_m, scale=rc.tracking_scale,
+                          max_ratio=rc.max_ratio, variant=rc.variant)  # fmt: skip
+    r_e = exploration_reward(prev_dist_m, d_tgt, scale=rc.exploration_scale,
+                             mode=rc.exploration_mode, full_step_m=full_step_m)  # fmt: skip
+    rew = total_reward(r_a, r_t, r_e, geo["lambda2"], eps_a=rc.eps_a, eps_t=rc.eps_t,
+                       eps_e=rc.eps_e, eps_c=rc.eps_c, team=rc.team)  # fmt: skip
+    return (rc.scale * rew).unsqueeze(-1)

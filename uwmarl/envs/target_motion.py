@@ -117,9 +117,11 @@ class TargetMotion:
         return _unit(state["goal"] - state["pos"])
 
     def step(
-        self, state: dict[str, Tensor], auv_xy: Tensor, generator: torch.Generator
+        self, state: dict[str, Tensor], auv_xy: Tensor, generator: torch.Generator, *,
+        steer=steer,
     ) -> dict[str, Tensor]:
-        """Advance by dt. ``auv_xy`` (B, N, 2) m (used by ``evasive``)."""
+        """Advance by dt. ``auv_xy`` (B, N, 2) m (used by ``evasive``); ``steer`` replaces
+        :func:`steer` (the env's compiled kernel)."""
         a = self.arena
         heading = steer(
             state["pos"], self.desired(state, auv_xy), a.bounds, a.centres, a.radii, self.avoid
@@ -145,7 +147,7 @@ class TargetMotion:
 class StaticMotion(TargetMotion):
     """The target stays where it was placed."""
 
-    def step(self, state, auv_xy, generator):
+    def step(self, state, auv_xy, generator, *, steer=steer):
         return dict(state, vel=torch.zeros_like(state["vel"]))
 
 
