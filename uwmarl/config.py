@@ -130,9 +130,12 @@ class DataConfig:
     water_depth_range_m: list[float] | None = None
     """Nuisance: water depth drawn uniformly from [lo, hi] m (sensors stay on the seafloor);
     ``None`` = fixed ``physics.depth_m[1]``."""
+    source_depth_range_m: list[float] | None = None
+    """Nuisance: source depth drawn uniformly from [lo, hi] m (inside the water above the
+    seafloor); ``None`` = fixed ``physics.source_depth_m``."""
     n_nuisance_models: int = 8
-    """Distinct (seabed conductivity, water depth) earth models drawn when either is randomised;
-    each sample uses one of them (each model costs one field table)."""
+    """Distinct (seabed conductivity, water depth, source depth) models drawn when any of them is
+    randomised; each sample uses one of them (each model costs one field table)."""
     cache_dir: str | None = "outputs/cache/localization"
     """Where generated datasets are cached (key = hash of every value that affects them);
     ``null`` = generate every time."""
@@ -142,6 +145,7 @@ class DataConfig:
         "noise_floor_v_per_m": "[0,)", "cell_m": "(0,)", "n_train": "[1,)", "n_val": "[1,)",
         "n_test": "[1,)", "seed": "[0,)", "moment_range_am": "(0,)",
         "seabed_conductivity_range_s_per_m": "(0,)", "water_depth_range_m": "(0,)",
+        "source_depth_range_m": "(0,)",
         "n_nuisance_models": "[1,)"}  # fmt: skip
 
 

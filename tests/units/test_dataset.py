@@ -40,6 +40,22 @@ def test_nuisance_earth_models_are_used_and_validated(make_spec):
     models = spec.earth_models(0, "train")
     assert len(models) == 3 and len(set(models)) == 3
     assert set(s["earth"].tolist()) == {0, 1, 2}
+    # the source depth is a nuisance of its own, drawn inside the water column
+    spec = tiny_spec(source_depth_range_m=(2.0, 30.0), n_nuisance_models=4)
+    models = spec.earth_models(0, "train")
+    src = [m[2] for m in models]
+    assert len(set(src)) == 4 and all(2.0 <= v <= 30.0 for v in src)
+    assert all(m[0] == spec.depth_m and m[1] == spec.conductivity_s_per_m for m in models)
+    s = generate_split(spec, split="train", n=40, seed=0, progress=False)
+    nominal = generate_split(tiny_spec(), split="train", n=40, seed=0, progress=False)
+    torch.testing.assert_close(s["xy"], nominal["xy"])  # same positions, other source depths
+    moved = (torch.tensor([src[k] for k in s["earth"].tolist()]) - spec.source_depth_m).abs() > 1
+    assert moved.any()
+    assert not torch.allclose(s["field"][moved], nominal["field"][moved])
+    # datasets made without the option keep their cache keys
+    assert "source_depth_range_m" not in tiny_spec().cache_params("train", 4, 0)
+    with pytest.raises(ConfigError, match="data.source_depth_range_m"):
+        tiny_spec(source_depth_range_m=(5.0, 80.0)).validate()
     with pytest.raises(ConfigError, match="data.sampling"):
         tiny_spec(sampling="grid").validate()
     with pytest.raises(ConfigError, match="physics.source_depth_m"):

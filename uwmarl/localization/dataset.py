@@ -66,6 +66,7 @@ class DatasetSpec:
     seabed_conductivity_range_s_per_m: tuple[float, float] | None = None
     water_depth_range_m: tuple[float, float] | None = None
     n_nuisance_models: int = 8
+    source_depth_range_m: tuple[float, float] | None = None
 
     def physics(self):
         """The earth model and source as a :class:`uwmarl.config.PhysicsConfig`."""
@@ -107,6 +108,7 @@ class DatasetSpec:
             ),
             water_depth_range_m=pair(data.water_depth_range_m, "water_depth_range_m"),
             n_nuisance_models=int(data.n_nuisance_models),
+            source_depth_range_m=pair(data.source_depth_range_m, "source_depth_range_m"),
         )
         spec.validate()
         return spec
@@ -132,6 +134,14 @@ class DatasetSpec:
             self.water_depth_range_m[0] > self.source_depth_m
         ):
             raise ConfigError("data.water_depth_range_m must stay deeper than the source")
+        if self.source_depth_range_m is not None:
+            lo, hi = self.source_depth_range_m
+            floor = self.seafloor_m if self.water_depth_range_m is None else min(
+                self.seafloor_m, self.water_depth_range_m[0])
+            if not (lo > self.depth_m[0] and hi < floor):
+                raise ConfigError(f"data.source_depth_range_m={[lo, hi]} must lie inside the "
+                                  f"water, below {self.depth_m[0]} m and above the shallowest "
+                                  f"seafloor ({floor} m)")  # fmt: skip
         if self.n_nuisance_models < 1:
             raise ConfigError("data.n_nuisance_models must be >= 1")
 
@@ -144,6 +154,7 @@ class DatasetSpec:
         return (
             self.seabed_conductivity_range_s_per_m is not None
             or self.water_depth_range_m is not None
+            or self.source_depth_range_m is not None
         )
 
     def grid(self) -> LabelGrid:
@@ -164,16 +175,18 @@ class DatasetSpec:
         p = asdict(self)
         if not self.randomises_earth:
             p.pop("n_nuisance_models")
+        if self.source_depth_range_m is None:  # keys of datasets made before the option
+            p.pop("source_depth_range_m")
         return {"split": split, "n": int(n), "seed": int(seed), "version": GENERATOR_VERSION, **p}
 
-    def earth_models(self, seed: int, split: str) -> list[tuple[tuple[float, ...], ...]]:
-        """(depth_m, conductivity_s_per_m) of each earth model a split draws from.
+    def earth_models(self, seed: int, split: str) -> list[tuple]:
+        """(depth_m, conductivity_s_per_m, source_depth_m) of each model a split draws from.
 
-        One nominal model unless the seabed conductivity or water depth is randomised; then
-        ``n_nuisance_models`` drawn log-uniform (conductivity) / uniform (depth).
+        One nominal model unless the seabed conductivity, water depth or source depth is
+        randomised; then ``n_nuisance_models`` drawn log-uniform (conductivity) / uniform (depths).
         """
         if not self.randomises_earth:
-            return [(self.depth_m, self.conductivity_s_per_m)]
+            return [(self.depth_m, self.conductivity_s_per_m, self.source_depth_m)]
         rng = np.random.default_rng(stream_seed(seed, split, "positions", 1))
         models = []
         for _ in range(self.n_nuisance_models):
@@ -185,7 +198,10 @@ class DatasetSpec:
             if self.seabed_conductivity_range_s_per_m is not None:
                 lo, hi = self.seabed_conductivity_range_s_per_m
                 cond[2] = float(math.exp(rng.uniform(math.log(lo), math.log(hi))))
-            models.append((tuple(depth), tuple(cond)))
+            src = self.source_depth_m
+            if self.source_depth_range_m is not None:  # drawn after the others: their draws
+                src = float(rng.uniform(*self.source_depth_range_m))  # stay as they were
+            models.append((tuple(depth), tuple(cond), src))
         return models
 
 
@@ -239,13 +255,13 @@ def generate_split(
     steps = sum(math.ceil(int((earth == k).sum()) / chunk) for k in range(len(models)))
     bar = tqdm(total=steps, desc=f"forward model ({split}, n={n})", disable=not progress,
                file=sys.stderr, leave=False)
-    for k, (depth, cond) in enumerate(models):
+    for k, (depth, cond, src) in enumerate(models):
         idx = torch.nonzero(earth == k).flatten()
         if idx.numel() == 0:
             continue
         table = FieldTable(
             spec.sensors(seafloor_m=depth[1]),
-            source_depth=spec.source_depth_m,
+            source_depth=src,
             freq=spec.freq_hz,
             depth=depth,
             conductivity=cond,
