@@ -109,3 +109,66 @@ def test_refinement_error_is_near_the_bound_with_noise(make_spec):
     bound = crlb_rmse(table, true, eta=0.1, floor_v_per_m=0.0).square().mean().sqrt()
     start_rmse = (start - true).norm(dim=-1).square().mean().sqrt()
     assert rmse < 1.5 * bound < start_rmse
+
+
+def _dipole_problem(spec, n, seed, eta):
+    """n samples with random moment (log-uniform 0.3-3 A m) and heading (any), noisy data."""
+    table = _table(spec)
+    g = torch.Generator().manual_seed(seed)
+    true = (torch.rand(n, 2, generator=g, dtype=torch.float64) - 0.5) * 360
+    moment = torch.exp(torch.empty(n, dtype=torch.float64).uniform_(-1.2, 1.1, generator=g))
+    heading = (torch.rand(n, generator=g, dtype=torch.float64) - 0.5) * 2 * torch.pi
+    field = table(true, moment=moment, heading=heading)
+    d = data_vector(add_noise(field, eta, generator=g) if eta > 0 else field)
+    return table, true, moment, heading, d
+
+
+def test_dipole_basis_is_linear_in_the_moment_vector(make_spec):
+    from uwmarl.localization.inversion import dipole_basis
+
+    table = _table(make_spec())
+    xy = torch.tensor([[30.0, -70.0], [-150.0, 120.0]], dtype=torch.float64)
+    m, h = torch.tensor([0.7, 2.5], dtype=torch.float64), torch.tensor([0.4, -2.2],
+                                                                         dtype=torch.float64)
+    basis = dipole_basis(table)(xy)  # (2, 2, R, 3)
+    q = torch.stack([m * torch.cos(h), m * torch.sin(h)], -1)
+    combined = (basis * q[:, :, None, None]).sum(1)
+    torch.testing.assert_close(combined, table(xy, moment=m, heading=h), rtol=1e-10, atol=0)
+
+
+def test_dipole_refinement_recovers_position_heading_and_moment(make_spec):
+    """Heading and moment unknown, noise-free data, a cell-sized start: position, moment and
+    heading come back; the heading is not the data's only unknown, so the known-dipole refinement
+    started from the nominal dipole cannot do the same."""
+    from uwmarl.localization.inversion import dipole_basis, refine, refine_dipole
+
+    spec = make_spec()
+    table, true, moment, heading, d = _dipole_problem(spec, 8, 2, 0.0)
+    w = weights(d, rel_err=0.1, floor_v_per_m=0.0)
+    g = torch.Generator().manual_seed(3)
+    start = true + (torch.rand(8, 2, generator=g, dtype=torch.float64) - 0.5) * 30
+    xy, m, h, phi = refine_dipole(dipole_basis(table), d, w, start, site_m=spec.site_m, iters=12)
+    assert (xy - true).norm(dim=-1).max() < 1e-3 and phi.max() < 1e-8
+    torch.testing.assert_close(m, moment, rtol=1e-5, atol=0)
+    dh = torch.remainder(h - heading + torch.pi, 2 * torch.pi) - torch.pi
+    assert dh.abs().max() < 1e-5
+    xy_known, _ = refine(table, d, w, start, site_m=spec.site_m, iters=12)  # nominal m = 1, h = 0
+    assert (xy_known - true).norm(dim=-1).max() > 1.0
+
+
+def test_dipole_bound_is_above_the_known_bound_and_reached_with_noise(make_spec):
+    from uwmarl.localization.inversion import crlb_rmse_dipole, dipole_basis, refine_dipole
+
+    spec = make_spec()
+    table, true, moment, heading, d = _dipole_problem(spec, 60, 4, 0.1)
+    basis = dipole_basis(table)
+    known = crlb_rmse(lambda p: table(p, moment=moment, heading=heading), true, eta=0.1,
+                      floor_v_per_m=0.0)  # fmt: skip
+    unknown = crlb_rmse_dipole(basis, true, moment, heading, eta=0.1, floor_v_per_m=0.0)
+    assert (unknown >= known * (1 - 1e-9)).all() and (unknown > 1.01 * known).any()
+    g = torch.Generator().manual_seed(5)
+    start = true + (torch.rand(60, 2, generator=g, dtype=torch.float64) - 0.5) * 20
+    xy, *_ = refine_dipole(basis, d, weights(d, rel_err=0.1, floor_v_per_m=0.0), start,
+                           site_m=spec.site_m, iters=20)  # fmt: skip
+    rmse = (xy - true).norm(dim=-1).square().mean().sqrt()
+    assert rmse < 1.5 * unknown.square().mean().sqrt()

@@ -18,6 +18,7 @@ parameter), so this is the bound for Gaussian noise of equal variance, the usual
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 
@@ -147,36 +148,163 @@ def invert(
     return xy[ar, pick], cur[ar, pick]
 
 
+def damped_gauss_newton(theta: torch.Tensor, phi: Callable, residuals: Callable, *,
+                        iters: int, project: Callable) -> tuple[torch.Tensor, torch.Tensor]:
+    """``iters`` Levenberg-Marquardt steps on ``phi(theta) = ||r(theta)||^2`` for a batch of
+    parameter vectors ``theta`` ``(..., P)``: ``residuals(theta)`` gives ``r`` ``(..., D)`` and
+    ``dr/dtheta`` ``(..., D, P)``; a step is kept only if it lowers ``phi`` (the damping then
+    shrinks, else grows); ``project`` maps a trial back into the feasible set. Returns the final
+    ``theta`` and ``phi``."""
+    cur = phi(theta).detach()
+    lam = torch.full(cur.shape, 1e-3, dtype=torch.float64)
+    for _ in range(iters):
+        r, jr = residuals(theta)
+        jtj = jr.transpose(-1, -2) @ jr
+        g = (jr.transpose(-1, -2) @ r.unsqueeze(-1)).squeeze(-1)
+        damp = lam[..., None, None] * torch.diag_embed(jtj.diagonal(dim1=-2, dim2=-1) + 1e-30)
+        step = -torch.linalg.solve(jtj + damp, g.unsqueeze(-1)).squeeze(-1)
+        trial = project(theta + step)
+        with torch.no_grad():
+            new = phi(trial)
+        ok = new < cur
+        theta = torch.where(ok[..., None], trial, theta).detach()
+        cur = torch.where(ok, new, cur)
+        lam = torch.where(ok, lam / 3.0, lam * 4.0).clamp(1e-9, 1e9)
+    return theta, cur
+
+
 def levenberg_marquardt(forward: Forward, d_obs: torch.Tensor, w: torch.Tensor, xy: torch.Tensor,
                         *, iters: int, lo: torch.Tensor,
                         hi: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-    """``iters`` damped Gauss-Newton steps on eq 15 from the starts ``xy`` ``(B, k, 2)``, all in
-    one batch; a step is kept only if it lowers ``phi`` (the damping then shrinks, else grows),
-    and positions stay in the box ``[lo, hi]``. Returns the final ``(B, k, 2)`` and ``phi``
-    ``(B, k)``."""
+    """``iters`` damped Gauss-Newton steps on eq 15 over the position from the starts ``xy``
+    ``(B, k, 2)``, all in one batch, positions kept in the box ``[lo, hi]``. Returns the final
+    ``(B, k, 2)`` and ``phi`` ``(B, k)``."""
 
     def phi(p: torch.Tensor) -> torch.Tensor:  # (B, S, 2) -> (B, S)
         r = w[:, None] * (d_obs[:, None] - data_vector(forward(p)))
         return r.square().sum(-1)
 
-    cur = phi(xy).detach()
-    lam = torch.full(cur.shape, 1e-3, dtype=torch.float64)
-    for _ in range(iters):
-        pred, jac = jacobian_xy(forward, xy)  # (B, k, D), (B, k, D, 2)
-        r = w[:, None] * (d_obs[:, None] - pred)
-        jr = -w[:, None, :, None] * jac  # d r / d xy
-        jtj = jr.transpose(-1, -2) @ jr
-        g = (jr.transpose(-1, -2) @ r.unsqueeze(-1)).squeeze(-1)
-        damp = lam[..., None, None] * torch.diag_embed(jtj.diagonal(dim1=-2, dim2=-1) + 1e-30)
-        step = -torch.linalg.solve(jtj + damp, g.unsqueeze(-1)).squeeze(-1)
-        trial = torch.maximum(torch.minimum(xy + step, hi), lo)
+    def residuals(p: torch.Tensor):
+        pred, jac = jacobian_xy(forward, p)  # (B, k, D), (B, k, D, 2)
+        return w[:, None] * (d_obs[:, None] - pred), -w[:, None, :, None] * jac
+
+    return damped_gauss_newton(xy, phi, residuals, iters=iters,
+                               project=lambda p: torch.maximum(torch.minimum(p, hi), lo))
+
+
+# ------------------------------------------------------------- unknown heading and moment
+
+#: A *basis* forward maps positions ``(..., 2)`` m to the fields of a unit x-directed and a unit
+#: y-directed dipole at them, ``(..., 2, R, 3)``: a horizontal dipole of moment m and heading h
+#: is ``q_x E_x + q_y E_y`` with ``q = m (cos h, sin h)`` A*m (eq 14 is linear in the moment
+#: vector), so heading and moment enter the data linearly.
+BasisForward = Callable[[torch.Tensor], torch.Tensor]
+
+
+def dipole_basis(table) -> BasisForward:
+    """The :data:`BasisForward` of a :class:`uwmarl.physics.FieldTable` (or any
+    ``table(xy, moment=, heading=)``)."""
+
+    def basis(xy: torch.Tensor) -> torch.Tensor:
+        one = torch.ones(xy.shape[:-1], dtype=torch.float64)
+        return torch.stack([table(xy, moment=one, heading=0.0 * one),
+                            table(xy, moment=one, heading=0.5 * math.pi * one)], -3)  # fmt: skip
+
+    return basis
+
+
+def best_dipole(a: torch.Tensor, d_obs: torch.Tensor, w: torch.Tensor) -> torch.Tensor:
+    """Weighted linear least squares for the moment vector: ``argmin_q ||w (d - A q)||^2``,
+    ``a`` ``(..., D, 2)``, ``d_obs`` / ``w`` broadcastable ``(..., D)`` -> ``q`` ``(..., 2)``."""
+    aw = a * w[..., None]
+    ata = aw.transpose(-1, -2) @ aw
+    atb = (aw.transpose(-1, -2) @ (w * d_obs).unsqueeze(-1)).squeeze(-1)
+    eye = torch.eye(2, dtype=a.dtype)
+    return torch.linalg.solve(ata + 1e-30 * eye, atb)
+
+
+def _basis_and_jacobian(basis: BasisForward, xy: torch.Tensor):
+    """``A`` ``(..., D, 2)`` (data of the two unit dipoles) and ``dA/dxy`` ``(..., D, 2, 2)``
+    (last axis: x, y)."""
+    a, jac = jacobian_xy(basis, xy)  # (..., 2, D), (..., 2, D, 2)
+    return a.transpose(-1, -2), jac.permute(*range(jac.ndim - 3), -2, -3, -1)
+
+
+def refine_dipole(basis: BasisForward, d_obs: torch.Tensor, w: torch.Tensor, xy0: torch.Tensor,
+                  *, site_m: tuple[float, float, float, float], iters: int = 8,
+                  local_grid: tuple[int, float, int] | None = None):
+    """:func:`refine` with the heading and the moment unknown: Levenberg-Marquardt on eq 15 over
+    the position, with the moment vector q = m (cos h, sin h) eliminated by weighted linear least
+    squares at every position (variable projection: the data are linear in q).
+    The earth model bound into ``basis`` (water depth, conductivities, source depth) is assumed
+    known. Starts and the local log-amplitude scan as in :func:`refine` (the scan fits the
+    moment's log-amplitude offset per point). Returns ``(xy (B, 2) m, moment (B,) A*m,
+    heading (B,) rad, misfit (B,))``."""
+    x0, x1, y0, y1 = site_m
+    lo = torch.tensor([x0, y0], dtype=torch.float64)
+    hi = torch.tensor([x1, y1], dtype=torch.float64)
+    start = xy0.to(torch.float64)
+    start = start if start.ndim == 3 else start[:, None]
+    if local_grid is not None:
+        n, half_m, keep = local_grid
+        u = torch.linspace(-half_m, half_m, n, dtype=torch.float64)
+        offsets = torch.stack(torch.meshgrid(u, u, indexing="ij"), -1).reshape(-1, 2)
+        cand = torch.maximum(torch.minimum(start[:, :1] + offsets, hi), lo)
         with torch.no_grad():
-            new = phi(trial)
-        ok = new < cur
-        xy = torch.where(ok[..., None], trial, xy).detach()
-        cur = torch.where(ok, new, cur)
-        lam = torch.where(ok, lam / 3.0, lam * 4.0).clamp(1e-9, 1e9)
-    return xy, cur
+            ac = data_vector(basis(cand)).transpose(-1, -2)  # (B, n*n, D, 2)
+            q = best_dipole(ac, d_obs[:, None], w[:, None])
+            pred = (ac @ q.unsqueeze(-1)).squeeze(-1)
+            score = (w[:, None] * (d_obs[:, None] - pred)).square().sum(-1)
+            best = score.topk(keep, dim=-1, largest=False).indices
+        start = torch.cat([start, cand.gather(1, best[..., None].expand(-1, -1, 2))], 1)
+    start = torch.maximum(torch.minimum(start, hi), lo)
+    dw, ww = d_obs[:, None], w[:, None]
+
+    def solve(xy):  # A (B, k, D, 2) and the moment vector of least misfit at xy
+        a = data_vector(basis(xy)).transpose(-1, -2)
+        return a, best_dipole(a, dw, ww)
+
+    def phi(xy):
+        a, q = solve(xy)
+        return (ww * (dw - (a @ q.unsqueeze(-1)).squeeze(-1))).square().sum(-1)
+
+    def residuals(xy):  # variable projection (Kaufman's Jacobian): q eliminated at every xy
+        a, da = _basis_and_jacobian(basis, xy)  # (B,k,D,2), (B,k,D,2,2)
+        q = best_dipole(a, dw, ww)
+        r = ww * (dw - (a @ q.unsqueeze(-1)).squeeze(-1))
+        m = ww[..., None] * (da * q[..., None, :, None]).sum(-2)  # W dA/dxy q  (B, k, D, 2)
+        bw = ww[..., None] * a  # W A
+        proj = bw @ torch.linalg.solve(bw.transpose(-1, -2) @ bw + 1e-300 * torch.eye(
+            2, dtype=a.dtype), bw.transpose(-1, -2) @ m)
+        return r, -(m - proj)
+
+    xy, cur = damped_gauss_newton(start, phi, residuals, iters=iters,
+                                  project=lambda p: torch.maximum(torch.minimum(p, hi), lo))
+    pick = cur.argmin(dim=-1)
+    ar = torch.arange(xy.shape[0])
+    xy, cur = xy[ar, pick], cur[ar, pick]
+    with torch.no_grad():
+        _, q = solve(xy[:, None])
+    q = q[:, 0]
+    return xy, q.norm(dim=-1), torch.atan2(q[:, 1], q[:, 0]), cur
+
+
+def crlb_rmse_dipole(basis: BasisForward, xy: torch.Tensor, moment: torch.Tensor,
+                     heading: torch.Tensor, *, eta: float, floor_v_per_m: float) -> torch.Tensor:
+    """Cramer-Rao bound on the position RMSE ``(B,)`` m with the heading and the moment unknown:
+    the position block of the inverse Fisher information over (x, y, q_x, q_y) at the true
+    values (same noise model as :func:`crlb_rmse`, which it equals when the moment vector is
+    known). Always >= the known-dipole bound."""
+    with torch.no_grad():
+        a, da = _basis_and_jacobian(basis, xy)  # (B, D, 2), (B, D, 2, 2)
+        q = torch.stack([moment * torch.cos(heading), moment * torch.sin(heading)], -1)
+        d = (a @ q.unsqueeze(-1)).squeeze(-1)
+        jac = torch.cat([(da * q[:, None, :, None]).sum(-2), a], -1)  # (B, D, 4)
+    std = noise_std(d, eta=eta, floor_v_per_m=floor_v_per_m)
+    jw = jac / std.clamp_min(1e-300).unsqueeze(-1)
+    fim = jw.transpose(-1, -2) @ jw
+    cov = torch.linalg.inv(fim)
+    return cov[:, :2, :2].diagonal(dim1=-2, dim2=-1).sum(-1).clamp_min(0).sqrt()
 
 
 def refine(forward: Forward, d_obs: torch.Tensor, w: torch.Tensor, xy0: torch.Tensor, *,
