@@ -71,6 +71,14 @@ class LocalizerConfig:
     ``n x n`` grid spanning one cell either side of the softmax-mean position (rescues estimates
     outside eq 15's basin near the sensors: on the 4 km site RMSE 1.05x instead of 3.2x the CRLB,
     at about 2.5x the cost; README); 0 = off."""
+    refine_dipole: bool = False
+    """Also refine with the heading and the moment unknown (``refined_dipole/...`` metrics and
+    the bound with the moment vector unknown, ``crlb_dipole/...``;
+    :func:`uwmarl.localization.inversion.refine_dipole`): what a localizer of a real source must
+    do. The water depth, conductivities and source depth stay at their nominal values (assumed
+    known); the plain refinement is given each sample's true heading and moment."""
+    refine_dipole_iters: int = 20
+    """Levenberg-Marquardt steps of the dipole refinement (it converges in more steps)."""
     num_threads: int = 0
     """CPU threads for torch (0 = torch's default). 1 is fastest when other jobs share the cores:
     intra-op threads that wait on each other for a busy core slow training down many times."""
@@ -89,7 +97,7 @@ class LocalizerConfig:
         "rnn_layers": "[1,)", "epochs": "[1,)", "batch_size": "[1,)", "lr": "(0,)",
         "adam_eps": "(0,)", "weight_decay": "[0,)", "eval_batch_size": "[1,)",
         "n_inversion": "[0,)", "n_crlb": "[0,)", "n_refine": "[0,)", "refine_iters": "[1,)",
-        "refine_cells": "[1,)", "refine_grid": "[0,)",
+        "refine_cells": "[1,)", "refine_grid": "[0,)", "refine_dipole_iters": "[1,)",
         "num_threads": "[0,)"}  # fmt: skip
 
 

@@ -9,6 +9,7 @@ on the ``device`` they are given; the data generation, the inversion and the CRL
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, fields
 from pathlib import Path
@@ -123,6 +124,8 @@ class EvalOptions:
     refine_iters: int = LocalizerConfig.refine_iters
     refine_cells: int = LocalizerConfig.refine_cells
     refine_grid: int = LocalizerConfig.refine_grid
+    refine_dipole: bool = LocalizerConfig.refine_dipole
+    refine_dipole_iters: int = LocalizerConfig.refine_dipole_iters
 
     @classmethod
     def from_config(cls, loc) -> EvalOptions:
@@ -342,13 +345,14 @@ def evaluate_model(
         w = weights(d, rel_err=max(plan.noise_eta, 1e-3), floor_v_per_m=plan.noise_floor_v_per_m)
         return idx, (lambda p: table(p, moment=m, heading=h)), d, w
 
-    def located(prefix: str, xy: torch.Tensor, idx: slice, seconds: float) -> dict:
+    def located(prefix: str, xy: torch.Tensor, idx: slice, seconds: float,
+                bound_of=bound) -> dict:
         err = (xy - test["xy"][idx]).norm(dim=-1)
         hit = grid.index(xy) == test["label"][idx]
         res = {f"{prefix}/accuracy": float(hit.double().mean()),
                **error_stats(err, f"{prefix}/err"), f"{prefix}/n": idx.stop,
                f"{prefix}/time_per_sample_s": seconds / idx.stop}
-        res[f"{prefix}/crlb_rmse_m"] = rms(bound(idx))
+        res[f"{prefix}/crlb_rmse_m"] = rms(bound_of(idx))
         res[f"{prefix}/crlb_ratio"] = rms(err) / res[f"{prefix}/crlb_rmse_m"]
         return res
 
@@ -374,4 +378,32 @@ def evaluate_model(
         if n_inversion > 0:  # both batched, per sample
             out["time/refine_speedup_vs_inversion"] = (
                 out["inversion/time_per_sample_s"] / out["refined/time_per_sample_s"])
+        if e.refine_dipole:
+            out |= _refined_dipole(table, test, idx, d, w, starts, plan, e, located)
+    return out
+
+
+def _refined_dipole(table, test, idx: slice, d, w, starts, plan: DataPlan, e: EvalOptions,
+                    located) -> dict[str, float]:
+    """The refinement with the heading and the moment unknown (``refined_dipole/...``), its
+    bound (``crlb_dipole/...``) and the heading and moment errors."""
+    from uwmarl.localization.inversion import crlb_rmse_dipole, dipole_basis, refine_dipole
+
+    basis = dipole_basis(table)
+
+    def bound(i: slice) -> torch.Tensor:
+        return crlb_rmse_dipole(basis, test["xy"][i], test["moment"][i], test["heading"][i],
+                                eta=plan.noise_eta, floor_v_per_m=plan.noise_floor_v_per_m)
+
+    t0 = time.perf_counter()
+    xy, m, h, _ = refine_dipole(basis, d, w, starts, site_m=plan.spec.site_m,
+                                iters=e.refine_dipole_iters,
+                                local_grid=(e.refine_grid, float(plan.spec.cell_m), 2)
+                                if e.refine_grid else None)  # fmt: skip
+    out = located("refined_dipole", xy, idx, time.perf_counter() - t0, bound_of=bound)
+    dh = torch.remainder(h - test["heading"][idx] + math.pi, 2 * math.pi) - math.pi
+    out["refined_dipole/heading_err_deg_median"] = float(dh.abs().median()) * 180 / math.pi
+    rel = (m / test["moment"][idx] - 1).abs()
+    out["refined_dipole/moment_rel_err_median"] = float(rel.median())
+    out["crlb_dipole/rmse_m"] = out["refined_dipole/crlb_rmse_m"]
     return out
