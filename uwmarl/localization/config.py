@@ -79,6 +79,10 @@ class LocalizerConfig:
     known); the plain refinement is given each sample's true heading and moment."""
     refine_dipole_iters: int = 20
     """Levenberg-Marquardt steps of the dipole refinement (it converges in more steps)."""
+    refine_source_depths: list[float] | None = None
+    """Dipole refinement: also search the source depth over these values in m (one field table
+    each; the depth of least misfit wins per sample, ``refined_dipole/source_depth_err_m``);
+    ``None``: the nominal ``physics.source_depth_m`` is assumed known."""
     num_threads: int = 0
     """CPU threads for torch (0 = torch's default). 1 is fastest when other jobs share the cores:
     intra-op threads that wait on each other for a busy core slow training down many times."""

@@ -126,11 +126,23 @@ class EvalOptions:
     refine_grid: int = LocalizerConfig.refine_grid
     refine_dipole: bool = LocalizerConfig.refine_dipole
     refine_dipole_iters: int = LocalizerConfig.refine_dipole_iters
+    refine_source_depths: tuple[float, ...] | None = None
+
+    def check(self, plan: DataPlan) -> None:
+        """One-line errors for options that do not fit ``plan``'s site (before any work)."""
+        top, floor = plan.spec.depth_m[0], plan.spec.seafloor_m
+        for i, z in enumerate(self.refine_source_depths or ()):
+            if not top < z < floor:
+                raise ConfigError(f"localizer.refine_source_depths[{i}]={z} must lie in the "
+                                  f"water, between {top} and the seafloor at {floor} m")
 
     @classmethod
     def from_config(cls, loc) -> EvalOptions:
         """The options of a ``LocalizerConfig``."""
-        return cls(**{f.name: getattr(loc, f.name) for f in fields(cls)})
+        opts = {f.name: getattr(loc, f.name) for f in fields(cls)}
+        depths = opts["refine_source_depths"]
+        opts["refine_source_depths"] = None if depths is None else tuple(float(v) for v in depths)
+        return cls(**opts)
 
 
 def _meta(plan: DataPlan, name: str, kwargs: dict) -> dict:
@@ -158,6 +170,7 @@ def train_run(
     ``recipe``: the training keys of :func:`~.train.train`, :data:`~.train.RECIPE_KEYS`
     (``epochs``, ``batch_size``, ``lr``, ``adam_eps``, ``lr_schedule``, ``weight_decay``).
     """
+    evaluation.check(plan)
     if set(recipe) != set(RECIPE_KEYS):
         raise TypeError(f"train_run() takes the recipe keys {RECIPE_KEYS}, got {sorted(recipe)}")
     grid = plan.spec.grid()
@@ -276,6 +289,7 @@ def eval_run(
 ) -> dict[str, float]:
     """Evaluate a checkpoint (its network on ``device``) on the test split that ``plan``
     generates (any seed / noise)."""
+    evaluation.check(plan)
     model = load_localizer(checkpoint, plan, name=name, device=device,
                            allow_physics_mismatch=allow_physics_mismatch)
     test = plan.split("test", progress=progress)
@@ -284,13 +298,15 @@ def eval_run(
     return out
 
 
-def nominal_table(plan: DataPlan):
-    """The fast forward model of the nominal earth (what the inversion and the CRLB assume)."""
+def nominal_table(plan: DataPlan, source_depth_m: float | None = None):
+    """The fast forward model of the nominal earth (what the inversion and the CRLB assume),
+    optionally with another source depth."""
     from uwmarl.physics import FieldTable
 
     s = plan.spec
-    return FieldTable(s.sensors(), source_depth=s.source_depth_m, freq=s.freq_hz,
-                      depth=s.depth_m, conductivity=s.conductivity_s_per_m)
+    z = s.source_depth_m if source_depth_m is None else float(source_depth_m)
+    return FieldTable(s.sensors(), source_depth=z, freq=s.freq_hz, depth=s.depth_m,
+                      conductivity=s.conductivity_s_per_m)
 
 
 def evaluate_model(
@@ -395,15 +411,38 @@ def _refined_dipole(table, test, idx: slice, d, w, starts, plan: DataPlan, e: Ev
         return crlb_rmse_dipole(basis, test["xy"][i], test["moment"][i], test["heading"][i],
                                 eta=plan.noise_eta, floor_v_per_m=plan.noise_floor_v_per_m)
 
+    depths = e.refine_source_depths or (plan.spec.source_depth_m,)
     t0 = time.perf_counter()
-    xy, m, h, _ = refine_dipole(basis, d, w, starts, site_m=plan.spec.site_m,
-                                iters=e.refine_dipole_iters,
-                                local_grid=(e.refine_grid, float(plan.spec.cell_m), 2)
-                                if e.refine_grid else None)  # fmt: skip
+    best = None
+    for z in depths:  # a profile over the source depth: the least misfit wins per sample
+        b = basis if z == plan.spec.source_depth_m else dipole_basis(nominal_table(plan, z))
+        xy, m, h, phi = refine_dipole(b, d, w, starts, site_m=plan.spec.site_m,
+                                      iters=e.refine_dipole_iters,
+                                      local_grid=(e.refine_grid, float(plan.spec.cell_m), 2)
+                                      if e.refine_grid else None)  # fmt: skip
+        zt = torch.full_like(m, z)
+        if best is None:
+            best = [xy, m, h, phi, zt]
+            continue
+        better = phi < best[3]
+        best = [torch.where(better[:, None], xy, best[0])] + [
+            torch.where(better, new, old) for new, old in zip((m, h, phi, zt), best[1:],
+                                                              strict=True)]  # fmt: skip
+    xy, m, h, _, z_hat = best
     out = located("refined_dipole", xy, idx, time.perf_counter() - t0, bound_of=bound)
     dh = torch.remainder(h - test["heading"][idx] + math.pi, 2 * math.pi) - math.pi
     out["refined_dipole/heading_err_deg_median"] = float(dh.abs().median()) * 180 / math.pi
     rel = (m / test["moment"][idx] - 1).abs()
     out["refined_dipole/moment_rel_err_median"] = float(rel.median())
     out["crlb_dipole/rmse_m"] = out["refined_dipole/crlb_rmse_m"]
+    if e.refine_source_depths:
+        true_z = _source_depths(plan, test)[idx]
+        out["refined_dipole/source_depth_err_m_median"] = float((z_hat - true_z).abs().median())
     return out
+
+
+def _source_depths(plan: DataPlan, test: dict[str, torch.Tensor]) -> torch.Tensor:
+    """Each test sample's true source depth (m), from its earth model."""
+    models = plan.spec.earth_models(plan.seed, "test")
+    per_model = torch.tensor([mdl[2] for mdl in models], dtype=torch.float64)
+    return per_model[test["earth"]]
