@@ -106,3 +106,19 @@ def test_suite_runs_reference_policies_with_cis():
                                         n_layouts=1))  # fmt: skip
     assert all(r["n_agents"] == 4 for r in rows4)
     assert set(rollouts) == set(s.scenarios)
+
+
+def test_suite_layouts_are_held_out_from_randomised_training_layouts():
+    # env.obstacle_layout=random draws one layout per epoch seed: no suite layout (nor the Table I
+    # layout of the table1 scenarios) is any of them, for seeds 0-2 over 100 epochs and the
+    # in-training evaluation seed (mean centre shift under the best matching, >= 2 m)
+    from uwmarl.envs import AUVTrackingEnv
+
+    cfg = to_object(compose("env=train", "env.obstacle_layout=random").env)
+    env = AUVTrackingEnv(cfg, num_envs=1)
+    seeds = [epoch_seed(s, e) for s in range(3) for e in range(101)] + [10_000]
+    training = [env.draw_layout(sd) for sd in seeds]
+    assert len({tuple(map(tuple, lay)) for lay in training}) == len(seeds)
+    base = to_object(compose(config="uwmarl_eval").env)
+    for lay in draw_layouts(base, SuiteConfig()) + [base.obstacles_m]:
+        assert min(layout_shift_m(lay, t) for t in training) >= 2.0
