@@ -22,7 +22,9 @@ from the training streams, so no start, waypoint or force sequence of training i
 ``table1*`` use the scripted loop, which training never runs; ``table1_disturbed`` uses a
 current and force level that differ from training's; ``evasive`` a target behaviour training does
 not see; ``layouts`` obstacle layouts at least ``suite.layout_min_shift_m`` from the training
-layout. ``tests/contracts/test_suite.py`` checks each of these against the composed training config.
+layout (and, when training draws a layout per epoch, ``env.obstacle_layout=random``, none of
+those). ``tests/contracts/test_suite.py`` checks each of these against the composed training
+config.
 """
 
 from __future__ import annotations
