@@ -172,3 +172,38 @@ def test_dipole_bound_is_above_the_known_bound_and_reached_with_noise(make_spec)
                            site_m=spec.site_m, iters=20)  # fmt: skip
     rmse = (xy - true).norm(dim=-1).square().mean().sqrt()
     assert rmse < 1.5 * unknown.square().mean().sqrt()
+
+
+def test_gated_refinement_retries_only_the_samples_noise_does_not_explain(make_spec):
+    """Two passes: a sample whose first start lies outside the basin keeps a misfit far above
+    eq 16's expectation and is retried from its other starts; good samples are not retried and
+    get the same answer as the one-start refinement."""
+    from uwmarl.localization.inversion import (
+        BoundForward,
+        expected_misfit,
+        refine,
+        refine_gated,
+    )
+
+    spec = make_spec()
+    table = _table(spec)
+    g = torch.Generator().manual_seed(7)
+    n = 40
+    true = (torch.rand(n, 2, generator=g, dtype=torch.float64) - 0.5) * 300
+    d = data_vector(add_noise(table(true), 0.1, generator=g))
+    w = weights(d, rel_err=0.1, floor_v_per_m=0.0)
+    start = true + (torch.rand(n, 2, generator=g, dtype=torch.float64) - 0.5) * 10
+    start[:4] = -true[:4]  # four starts far off (mirrored through the site centre)
+    fallback = (true + 3.0)[:, None]  # a good second start for every sample
+    one = torch.ones(n, 1, dtype=torch.float64)
+    forward = BoundForward(table, one, 0.0 * one)
+    xy, phi, n_bad = refine_gated(forward, d, w, start, fallback, site_m=spec.site_m, iters=8)
+    assert 4 <= n_bad <= 8  # the far starts (and at most a few hard samples) are retried
+    assert (xy - true).norm(dim=-1).max() < 5.0
+    assert phi.max() < 3 * expected_misfit(d.shape[-1])
+    xy1, _ = refine(forward, d, w, start, site_m=spec.site_m, iters=8)
+    good = (xy1 - true).norm(dim=-1) < 5.0
+    torch.testing.assert_close(xy[good], xy1[good])  # the first pass is the one-start refinement
+    # eq 16 noise with eq 17 weights: the misfit at the truth averages D / 3
+    phi_true = (w * (d - data_vector(table(true)))).square().sum(-1)
+    assert abs(float(phi_true.mean()) / expected_misfit(d.shape[-1]) - 1) < 0.15

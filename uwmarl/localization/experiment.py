@@ -35,7 +35,14 @@ from uwmarl.localization.evaluate import (
     predict_logits,
 )
 from uwmarl.localization.features import make_features, n_channels
-from uwmarl.localization.inversion import crlb_rmse, invert, refine, weights
+from uwmarl.localization.inversion import (
+    BoundForward,
+    crlb_rmse,
+    invert,
+    refine,
+    refine_gated,
+    weights,
+)
 from uwmarl.localization.models import build_model
 from uwmarl.localization.train import RECIPE_KEYS, train
 from uwmarl.physics import data_vector
@@ -124,6 +131,7 @@ class EvalOptions:
     refine_iters: int = LocalizerConfig.refine_iters
     refine_cells: int = LocalizerConfig.refine_cells
     refine_grid: int = LocalizerConfig.refine_grid
+    refine_gate: float = LocalizerConfig.refine_gate
     refine_dipole: bool = LocalizerConfig.refine_dipole
     refine_dipole_iters: int = LocalizerConfig.refine_dipole_iters
     refine_source_depths: tuple[float, ...] | None = None
@@ -359,7 +367,7 @@ def evaluate_model(
         m, h = test["moment"][idx, None], test["heading"][idx, None]
         d = data_vector(noisy[idx])
         w = weights(d, rel_err=max(plan.noise_eta, 1e-3), floor_v_per_m=plan.noise_floor_v_per_m)
-        return idx, (lambda p: table(p, moment=m, heading=h)), d, w
+        return idx, BoundForward(table, m, h), d, w
 
     def located(prefix: str, xy: torch.Tensor, idx: slice, seconds: float,
                 bound_of=bound) -> dict:
@@ -385,10 +393,17 @@ def evaluate_model(
         t0 = time.perf_counter()
         top = logits[idx].topk(refine_cells, dim=-1).indices  # the most probable cells
         starts = torch.cat([mean[idx, None], grid.centres()[top]], 1)  # (n, 1 + cells, 2)
-        xy_ref, _ = refine(forward, d, w, starts, site_m=plan.spec.site_m, iters=refine_iters,
-                           local_grid=(refine_grid, float(plan.spec.cell_m), 2)
-                           if refine_grid else None)  # fmt: skip
+        scan = (refine_grid, float(plan.spec.cell_m), 2) if refine_grid else None
+        if e.refine_gate > 0:
+            xy_ref, _, n_fallback = refine_gated(forward, d, w, starts[:, 0], starts[:, 1:],
+                                                 site_m=plan.spec.site_m, iters=refine_iters,
+                                                 gate=e.refine_gate, local_grid=scan)  # fmt: skip
+        else:
+            xy_ref, _ = refine(forward, d, w, starts, site_m=plan.spec.site_m, iters=refine_iters,
+                               local_grid=scan)  # fmt: skip
         out |= located("refined", xy_ref, idx, time.perf_counter() - t0)
+        if e.refine_gate > 0:
+            out["refined/fallback_fraction"] = n_fallback / idx.stop
         out["refined/cnn_accuracy"] = float(
             (logits[idx].argmax(-1) == test["label"][idx]).double().mean())
         if n_inversion > 0:  # both batched, per sample

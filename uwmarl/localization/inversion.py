@@ -340,6 +340,59 @@ def refine(forward: Forward, d_obs: torch.Tensor, w: torch.Tensor, xy0: torch.Te
     return xy[ar, pick], cur[ar, pick]
 
 
+def expected_misfit(n_data: int) -> float:
+    """Mean eq 15 misfit at the true position under eq 16 noise with eq 17 weights: each real
+    datum contributes (eta |d| r)^2 / (eta |d|)^2 = r^2 with r ~ U[-1, 1], i.e. 1/3."""
+    return n_data / 3.0
+
+
+def refine_gated(forward: Forward, d_obs: torch.Tensor, w: torch.Tensor, xy0: torch.Tensor,
+                 fallback_starts: torch.Tensor | None = None, *,
+                 site_m: tuple[float, float, float, float], iters: int = 8, gate: float = 3.0,
+                 local_grid: tuple[int, float, int] | None = None):
+    """:func:`refine` in two passes: every sample from its first start alone (``xy0`` ``(B, 2)``),
+    then only the samples whose misfit stays above ``gate`` times :func:`expected_misfit` (a fit
+    that eq 16 noise does not explain: a start outside the basin) again from all their starts
+    (``xy0`` plus ``fallback_starts`` ``(B, k, 2)`` and the ``local_grid`` scan). The second pass
+    costs only what the few failures need. Returns ``(xy (B, 2), misfit (B,), n_fallback)``."""
+    xy, phi = refine(forward, d_obs, w, xy0, site_m=site_m, iters=iters)
+    bad = phi > gate * expected_misfit(d_obs.shape[-1])
+    n_bad = int(bad.sum())
+    if n_bad:
+        idx = bad.nonzero().squeeze(-1)
+        starts = xy0[idx, None]
+        if fallback_starts is not None:
+            starts = torch.cat([starts, fallback_starts[idx]], 1)
+        sub = _subset_forward(forward, idx)
+        xy2, phi2 = refine(sub, d_obs[idx], w[idx], starts, site_m=site_m, iters=iters,
+                           local_grid=local_grid)
+        better = phi2 < phi[idx]
+        xy = xy.index_copy(0, idx, torch.where(better[:, None], xy2, xy[idx]))
+        phi = phi.index_copy(0, idx, torch.where(better, phi2, phi[idx]))
+    return xy, phi, n_bad
+
+
+class BoundForward:
+    """A field table with each sample's moment and heading bound (``(B, 1)`` each):
+    ``(B, k, 2)`` m -> ``(B, k, R, 3)``; :meth:`subset` keeps the rows ``idx``."""
+
+    def __init__(self, table, moment: torch.Tensor, heading: torch.Tensor) -> None:
+        self.table, self.moment, self.heading = table, moment, heading
+
+    def __call__(self, xy: torch.Tensor) -> torch.Tensor:
+        return self.table(xy, moment=self.moment, heading=self.heading)
+
+    def subset(self, idx: torch.Tensor) -> BoundForward:
+        return BoundForward(self.table, self.moment[idx], self.heading[idx])
+
+
+def _subset_forward(forward: Forward, idx: torch.Tensor) -> Forward:
+    """``forward`` restricted to the samples ``idx`` (per-sample nuisances, if any, are
+    subset by the forward's ``subset(idx)`` method; plain forwards take any batch)."""
+    subset = getattr(forward, "subset", None)
+    return subset(idx) if subset is not None else forward
+
+
 def timed(fn: Callable[[], object]) -> tuple[object, float]:
     """``(fn(), wall seconds)``."""
     t0 = time.perf_counter()
