@@ -246,10 +246,7 @@ def refine_dipole(basis: BasisForward, d_obs: torch.Tensor, w: torch.Tensor, xy0
     start = xy0.to(torch.float64)
     start = start if start.ndim == 3 else start[:, None]
     if local_grid is not None:
-        n, half_m, keep = local_grid
-        u = torch.linspace(-half_m, half_m, n, dtype=torch.float64)
-        offsets = torch.stack(torch.meshgrid(u, u, indexing="ij"), -1).reshape(-1, 2)
-        cand = torch.maximum(torch.minimum(start[:, :1] + offsets, hi), lo)
+        cand, keep = _scan_points(start, local_grid, lo, hi)
         with torch.no_grad():
             ac = data_vector(basis(cand)).transpose(-1, -2)  # (B, n*n, D, 2)
             q = best_dipole(ac, d_obs[:, None], w[:, None])
@@ -307,6 +304,16 @@ def crlb_rmse_dipole(basis: BasisForward, xy: torch.Tensor, moment: torch.Tensor
     return cov[:, :2, :2].diagonal(dim1=-2, dim2=-1).sum(-1).clamp_min(0).sqrt()
 
 
+def _scan_points(start: torch.Tensor, local_grid: tuple[int, float, int], lo: torch.Tensor,
+                 hi: torch.Tensor) -> tuple[torch.Tensor, int]:
+    """The ``n x n`` scan points of half-width ``half_m`` around each sample's first start
+    (``(B, n*n, 2)``, inside the box) and how many of them to keep, from ``(n, half_m, keep)``."""
+    n, half_m, keep = local_grid
+    u = torch.linspace(-half_m, half_m, n, dtype=torch.float64)
+    offsets = torch.stack(torch.meshgrid(u, u, indexing="ij"), -1).reshape(-1, 2)
+    return torch.maximum(torch.minimum(start[:, :1] + offsets, hi), lo), keep
+
+
 def refine(forward: Forward, d_obs: torch.Tensor, w: torch.Tensor, xy0: torch.Tensor, *,
            site_m: tuple[float, float, float, float], iters: int = 8,
            local_grid: tuple[int, float, int] | None = None) -> tuple[torch.Tensor, torch.Tensor]:
@@ -325,10 +332,7 @@ def refine(forward: Forward, d_obs: torch.Tensor, w: torch.Tensor, xy0: torch.Te
     start = xy0.to(torch.float64)
     start = start if start.ndim == 3 else start[:, None]
     if local_grid is not None:  # the best points of a local log-amplitude scan join the starts
-        n, half_m, keep = local_grid
-        u = torch.linspace(-half_m, half_m, n, dtype=torch.float64)
-        offsets = torch.stack(torch.meshgrid(u, u, indexing="ij"), -1).reshape(-1, 2)
-        cand = torch.maximum(torch.minimum(start[:, :1] + offsets, hi), lo)  # (B, n*n, 2)
+        cand, keep = _scan_points(start, local_grid, lo, hi)
         with torch.no_grad():
             score = (log_amp(d_obs)[:, None] - log_amp(data_vector(forward(cand)))).square()
             best = score.sum(-1).topk(keep, dim=-1, largest=False).indices
