@@ -10,8 +10,10 @@ does not depend on them). Rows:
 * the CNN's speed-up per sample over the inversion (batched inversion vs batch-1024 CNN);
 * the refinement (``refine``: ``--refine-iters`` Levenberg-Marquardt steps (default: the
   ``localizer.refine_iters`` default) from two starts (plus the ``--refine-grid`` local scan), here
-  the true cell's centre and a point 10 m off it, as a network that found the cell gives them),
-  batched over ``--refine-samples``, and CNN + refinement per sample against the inversion.
+  the true cell's centre and a point 10 m off it, as a network that found the cell gives them;
+  with ``--refine-gate`` > 0 (default: the config's) the second start and the scan serve only
+  the samples the first pass leaves with a misfit noise does not explain), batched over
+  ``--refine-samples``, and CNN + refinement per sample against the inversion.
 
 Every time is the best of ``--repeats`` runs (networks: of 200 / 20 passes), so that other jobs on
 a shared machine inflate neither side of the ratio.
@@ -35,7 +37,7 @@ from uwmarl.config import register_all, to_object
 from uwmarl.localization.config import LocalizerConfig
 from uwmarl.localization.evaluate import latency
 from uwmarl.localization.experiment import DataPlan, nominal_table
-from uwmarl.localization.inversion import invert, refine, weights
+from uwmarl.localization.inversion import BoundForward, invert, refine, refine_gated, weights
 from uwmarl.localization.models import MODELS, build_model, model_kwargs
 from uwmarl.physics import data_vector
 
@@ -55,6 +57,7 @@ def main() -> None:
     ap.add_argument("--refine-samples", type=int, default=1024)
     ap.add_argument("--refine-iters", type=int, default=LocalizerConfig.refine_iters)
     ap.add_argument("--refine-grid", type=int, default=LocalizerConfig.refine_grid)
+    ap.add_argument("--refine-gate", type=float, default=LocalizerConfig.refine_gate)
     ap.add_argument("--out", default="outputs/bench/localizer.json")
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
@@ -104,10 +107,15 @@ def main() -> None:
     times = []
     for _ in range(max(args.repeats, 1)):
         t0 = time.perf_counter()
-        xy_r, _ = refine(lambda p: table(p, moment=mr, heading=hr), dr, wr, starts,
-                         site_m=plan.spec.site_m, iters=args.refine_iters,
-                         local_grid=(args.refine_grid, float(plan.spec.cell_m), 2)
-                         if args.refine_grid else None)  # fmt: skip
+        scan = (args.refine_grid, float(plan.spec.cell_m), 2) if args.refine_grid else None
+        forward = BoundForward(table, mr, hr)
+        if args.refine_gate > 0:
+            xy_r, _, _ = refine_gated(forward, dr, wr, starts[:, 0], starts[:, 1:],
+                                      site_m=plan.spec.site_m, iters=args.refine_iters,
+                                      gate=args.refine_gate, local_grid=scan)  # fmt: skip
+        else:
+            xy_r, _ = refine(forward, dr, wr, starts, site_m=plan.spec.site_m,
+                             iters=args.refine_iters, local_grid=scan)  # fmt: skip
         times.append((time.perf_counter() - t0) / nr)
     rows["refine/time_per_sample_batched_s"] = min(times)
     rows["refine/err_median_m"] = float((xy_r - test["xy"][:nr]).norm(dim=-1).median())
@@ -135,7 +143,7 @@ def main() -> None:
           f"{rows['cnn/speedup_b1_vs_inversion_b1']:.0f}x (b=1 vs alone)")
     print(f"refinement: {rows['refine/time_per_sample_batched_s'] * 1e3:.2f} ms/sample batched "
           f"({nr} samples, {args.refine_iters} LM steps, 2 starts, local scan "
-          f"{args.refine_grid}); median error "
+          f"{args.refine_grid}, gate {args.refine_gate}); median error "
           f"{rows['refine/err_median_m']:.2f} m; CNN + refinement per-sample speed-up over the "
           f"inversion: {rows['cnn_refine/speedup_vs_inversion_per_sample']:.0f}x")
     out = Path(args.out)

@@ -71,12 +71,13 @@ class LocalizerConfig:
     ``n x n`` grid spanning one cell either side of the softmax-mean position (rescues estimates
     outside eq 15's basin near the sensors: on the 4 km site RMSE 1.05x instead of 3.2x the CRLB,
     at about 2.5x the cost; README); 0 = off."""
-    refine_gate: float = 0.0
-    """``0``: every refinement start for every sample, in one pass. ``g > 0``: two passes, the
-    softmax-mean start alone for every sample, then all the starts (top cells and the local scan)
-    only for the samples whose misfit stays above g times its expectation under eq 16 noise
-    (:func:`uwmarl.localization.inversion.refine_gated`): the same fixes for the few samples that
-    need them, at the cost of one start for the rest."""
+    refine_gate: float = 3.0
+    """``g > 0``: two passes, the softmax-mean start alone for every sample, then all the starts
+    (top cells and the local scan) only for the samples whose misfit stays above g times its
+    expectation under eq 16 noise (:func:`uwmarl.localization.inversion.refine_gated`): the same
+    fixes for the few samples that need them (0.25 % on the 4 km site), at the cost of one start
+    for the rest (README: same accuracy and RMSE as one pass, 3.8x faster). ``0``: every start
+    for every sample in one pass."""
     refine_dipole: bool = False
     """Also refine with the heading and the moment unknown (``refined_dipole/...`` metrics and
     the bound with the moment vector unknown, ``crlb_dipole/...``;
