@@ -95,7 +95,8 @@ def test_missing_folders_are_skipped_and_non_runs_refused(runs, tmp_path, monkey
     skips = [ln for ln in out.splitlines() if ln.startswith("skip ")]
     assert len(skips) == len(SOURCES) - 1 and "PIPELINE_RUN=outputs/pipeline not found" in out
     for bad in (f"PIPELINE_RUN={runs}/outputs/field", f"TRAIN_RUNS={runs}/outputs/eval",
-                f"SUITE_RUN={runs}/outputs/eval/2026-01-01_00-00-02", "LOC_RUNS=/", "NOPE=1"):
+                f"SUITE_RUN={runs}/outputs/eval/2026-01-01_00-00-02",
+                f"LOC_RUNS={runs}/outputs/multirun/train", "NOPE=1"):
         code, _, err = _main(monkeypatch, capsys, runs, f"FIG_OUT={tmp_path / 'bad'}", bad)
         lines = err.strip().splitlines()
         assert code == 2 and len(lines) == 1 and lines[0].startswith("error: "), (bad, err)

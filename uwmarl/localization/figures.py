@@ -17,14 +17,26 @@ _IGNORED = ("+experiment", "experiment", "profile")
 
 
 def find_runs(root: str | Path) -> list[Path]:
-    """Run folders (holding ``history.json``) under ``root``, sorted by job number / name."""
+    """Localizer run folders (a ``history.json`` whose rows hold ``val/accuracy``) under
+    ``root``, sorted by job number / name; other runs (training, evaluation) are passed over."""
     root = Path(root)
     if not root.exists():
         raise ConfigError(f"runs folder not found: {root}")
-    runs = sorted({p.parent for p in root.rglob("history.json")}, key=_job_key)
+    runs = sorted({p.parent for p in root.rglob("history.json") if _is_localizer_history(p)},
+                  key=_job_key)  # fmt: skip
     if not runs:
-        raise ConfigError(f"no run folder with a history.json under {root}")
+        raise ConfigError(f"no localizer run folder (a history.json with val/accuracy) under "
+                          f"{root}")
     return runs
+
+
+def _is_localizer_history(path: Path) -> bool:
+    try:
+        rows = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return False
+    return (isinstance(rows, list) and bool(rows) and isinstance(rows[0], dict)
+            and "val/accuracy" in rows[0] and "val/loss" in rows[0])
 
 
 def _job_key(p: Path) -> tuple[int, str]:
