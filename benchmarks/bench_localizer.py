@@ -58,6 +58,7 @@ def main() -> None:
     ap.add_argument("--refine-iters", type=int, default=LocalizerConfig.refine_iters)
     ap.add_argument("--refine-grid", type=int, default=LocalizerConfig.refine_grid)
     ap.add_argument("--refine-gate", type=float, default=LocalizerConfig.refine_gate)
+    ap.add_argument("--refine-retry-iters", type=int, default=LocalizerConfig.refine_retry_iters)
     ap.add_argument("--out", default="outputs/bench/localizer.json")
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
@@ -112,7 +113,8 @@ def main() -> None:
         if args.refine_gate > 0:
             xy_r, _, _ = refine_gated(forward, dr, wr, starts[:, 0], starts[:, 1:],
                                       site_m=plan.spec.site_m, iters=args.refine_iters,
-                                      gate=args.refine_gate, local_grid=scan)  # fmt: skip
+                                      gate=args.refine_gate, local_grid=scan,
+                                      retry_iters=args.refine_retry_iters)  # fmt: skip
         else:
             xy_r, _ = refine(forward, dr, wr, starts, site_m=plan.spec.site_m,
                              iters=args.refine_iters, local_grid=scan)  # fmt: skip
@@ -143,7 +145,8 @@ def main() -> None:
           f"{rows['cnn/speedup_b1_vs_inversion_b1']:.0f}x (b=1 vs alone)")
     print(f"refinement: {rows['refine/time_per_sample_batched_s'] * 1e3:.2f} ms/sample batched "
           f"({nr} samples, {args.refine_iters} LM steps, 2 starts, local scan "
-          f"{args.refine_grid}, gate {args.refine_gate}); median error "
+          f"{args.refine_grid}, gate {args.refine_gate}, retry {args.refine_retry_iters} steps); "
+          f"median error "
           f"{rows['refine/err_median_m']:.2f} m; CNN + refinement per-sample speed-up over the "
           f"inversion: {rows['cnn_refine/speedup_vs_inversion_per_sample']:.0f}x")
     out = Path(args.out)

@@ -204,6 +204,11 @@ def test_gated_refinement_retries_only_the_samples_noise_does_not_explain(make_s
     xy1, _ = refine(forward, d, w, start, site_m=spec.site_m, iters=8)
     good = (xy1 - true).norm(dim=-1) < 5.0
     torch.testing.assert_close(xy[good], xy1[good])  # the first pass is the one-start refinement
+    # a short first pass leaves some samples unconverged: the gate retries them with more steps
+    xy3, phi3, n3 = refine_gated(forward, d, w, start, fallback, site_m=spec.site_m, iters=2,
+                                 retry_iters=12)  # fmt: skip
+    assert n3 >= n_bad and (xy3 - true).norm(dim=-1).max() < 5.0
+    assert phi3.max() < 3 * expected_misfit(d.shape[-1])
     # eq 16 noise with eq 17 weights: the misfit at the truth averages D / 3
     phi_true = (w * (d - data_vector(table(true)))).square().sum(-1)
     assert abs(float(phi_true.mean()) / expected_misfit(d.shape[-1]) - 1) < 0.15

@@ -61,8 +61,9 @@ class LocalizerConfig:
     n_refine: int = 1000
     """Test samples whose network estimate is refined by Levenberg-Marquardt on eq 15 (beyond the
     paper: ``refined/...`` metrics, :func:`uwmarl.localization.inversion.refine`); 0 = skip."""
-    refine_iters: int = 8
-    """Levenberg-Marquardt steps of the refinement."""
+    refine_iters: int = 4
+    """Levenberg-Marquardt steps of the refinement (with ``refine_gate > 0``: of its first pass;
+    ``refine_gate=0`` wants about 8)."""
     refine_cells: int = 1
     """Starts of the refinement besides the softmax-mean position: the centres of the network's
     ``refine_cells`` most probable cells (the start with the lowest final misfit wins)."""
@@ -76,8 +77,13 @@ class LocalizerConfig:
     (top cells and the local scan) only for the samples whose misfit stays above g times its
     expectation under eq 16 noise (:func:`uwmarl.localization.inversion.refine_gated`): the same
     fixes for the few samples that need them (0.25 % on the 4 km site), at the cost of one start
-    for the rest (README: same accuracy and RMSE as one pass, 3.8x faster). ``0``: every start
+    for the rest (README: same accuracy and RMSE as one pass, 5x faster). ``0``: every start
     for every sample in one pass."""
+    refine_retry_iters: int | None = 12
+    """``refine_gate > 0``: Levenberg-Marquardt steps of the second pass (``None``:
+    ``refine_iters``); the retried samples also restart from their first-pass result (README:
+    4 + 12 steps give the RMSE of 8 steps in one pass, 1.07x the CRLB, at 77x the inversion's
+    speed on the 4 km site)."""
     refine_dipole: bool = False
     """Also refine with the heading and the moment unknown (``refined_dipole/...`` metrics and
     the bound with the moment vector unknown, ``crlb_dipole/...``;
@@ -109,7 +115,7 @@ class LocalizerConfig:
         "adam_eps": "(0,)", "weight_decay": "[0,)", "eval_batch_size": "[1,)",
         "n_inversion": "[0,)", "n_crlb": "[0,)", "n_refine": "[0,)", "refine_iters": "[1,)",
         "refine_cells": "[1,)", "refine_grid": "[0,)", "refine_dipole_iters": "[1,)",
-        "refine_gate": "[0,)",
+        "refine_gate": "[0,)", "refine_retry_iters": "[1,)",
         "num_threads": "[0,)"}  # fmt: skip
 
 

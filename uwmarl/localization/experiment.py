@@ -132,6 +132,7 @@ class EvalOptions:
     refine_cells: int = LocalizerConfig.refine_cells
     refine_grid: int = LocalizerConfig.refine_grid
     refine_gate: float = LocalizerConfig.refine_gate
+    refine_retry_iters: int | None = LocalizerConfig.refine_retry_iters
     refine_dipole: bool = LocalizerConfig.refine_dipole
     refine_dipole_iters: int = LocalizerConfig.refine_dipole_iters
     refine_source_depths: tuple[float, ...] | None = None
@@ -397,7 +398,8 @@ def evaluate_model(
         if e.refine_gate > 0:
             xy_ref, _, n_fallback = refine_gated(forward, d, w, starts[:, 0], starts[:, 1:],
                                                  site_m=plan.spec.site_m, iters=refine_iters,
-                                                 gate=e.refine_gate, local_grid=scan)  # fmt: skip
+                                                 gate=e.refine_gate, local_grid=scan,
+                                                 retry_iters=e.refine_retry_iters)  # fmt: skip
         else:
             xy_ref, _ = refine(forward, d, w, starts, site_m=plan.spec.site_m, iters=refine_iters,
                                local_grid=scan)  # fmt: skip

@@ -353,22 +353,26 @@ def expected_misfit(n_data: int) -> float:
 def refine_gated(forward: Forward, d_obs: torch.Tensor, w: torch.Tensor, xy0: torch.Tensor,
                  fallback_starts: torch.Tensor | None = None, *,
                  site_m: tuple[float, float, float, float], iters: int = 8, gate: float = 3.0,
-                 local_grid: tuple[int, float, int] | None = None):
+                 local_grid: tuple[int, float, int] | None = None,
+                 retry_iters: int | None = None):
     """:func:`refine` in two passes: every sample from its first start alone (``xy0`` ``(B, 2)``),
     then only the samples whose misfit stays above ``gate`` times :func:`expected_misfit` (a fit
     that eq 16 noise does not explain: a start outside the basin) again from all their starts
     (``xy0`` plus ``fallback_starts`` ``(B, k, 2)`` and the ``local_grid`` scan). The second pass
-    costs only what the few failures need. Returns ``(xy (B, 2), misfit (B,), n_fallback)``."""
+    costs only what the few failures need; they get ``retry_iters`` steps (default ``iters``) and
+    their first-pass result as one more start. Returns ``(xy (B, 2), misfit (B,), n_fallback)``."""
     xy, phi = refine(forward, d_obs, w, xy0, site_m=site_m, iters=iters)
     bad = phi > gate * expected_misfit(d_obs.shape[-1])
     n_bad = int(bad.sum())
     if n_bad:
         idx = bad.nonzero().squeeze(-1)
-        starts = xy0[idx, None]
+        starts = xy0[idx, None].to(xy.dtype)
         if fallback_starts is not None:
-            starts = torch.cat([starts, fallback_starts[idx]], 1)
+            starts = torch.cat([starts, fallback_starts[idx].to(xy.dtype)], 1)
+        starts = torch.cat([starts, xy[idx, None]], 1)
         sub = _subset_forward(forward, idx)
-        xy2, phi2 = refine(sub, d_obs[idx], w[idx], starts, site_m=site_m, iters=iters,
+        xy2, phi2 = refine(sub, d_obs[idx], w[idx], starts, site_m=site_m,
+                           iters=iters if retry_iters is None else retry_iters,
                            local_grid=local_grid)
         better = phi2 < phi[idx]
         xy = xy.index_copy(0, idx, torch.where(better[:, None], xy2, xy[idx]))
