@@ -37,10 +37,10 @@ from uwmarl.envs.target_motion import TARGET_MOTIONS, Arena
 from uwmarl.envs.validate import validate_env_config
 from uwmarl.utils import ConfigError
 
-#: :class:`~uwmarl.envs.scene.Scene` constants that are also plain env attributes
 EAGER_KERNELS = make_kernels(False)
 LAYOUT_TAG = 0x1A70  # the stream of ``obstacle_layout=random`` layouts within an env seed
 
+#: :class:`~uwmarl.envs.scene.Scene` constants that are also plain env attributes
 SCENE_ATTRIBUTES = ("bounds", "centres", "radii", "n_obstacles", "site_centre", "half",
                     "diagonal", "noise_db", "detection_range_m", "link_range_m", "obs_layout",
                     "obs_dim", "state_dim")  # fmt: skip
@@ -153,12 +153,13 @@ class AUVTrackingEnv(EnvBase):
         self._pool_capacity = max(64, b // 4)
 
     def _set_seed(self, seed: int | None) -> None:
+        seed = int(seed) if seed is not None else 0
         rng = torch.Generator(device=self.device)
-        rng.manual_seed(int(seed) if seed is not None else 0)
+        rng.manual_seed(seed)
         self.rng = rng
         self._pool = None  # initial states already drawn came from the old seed
         if self.config.obstacle_layout == "random" and self.n_obstacles:
-            self.set_layout(self.draw_layout(int(seed) if seed is not None else 0))
+            self.set_layout(self.draw_layout(seed))
 
     def draw_layout(self, seed: int) -> list[list[float]]:
         """The ``obstacle_layout=random`` layout of ``seed``: its own stream (``LAYOUT_TAG``), so

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import torch
 from torch import Tensor
 
@@ -146,7 +147,6 @@ def sample_random_starts(
     return auv_xy, heading, target_xy
 
 
-
 # ----------------------------------------------------------------------------- obstacle layouts
 
 
@@ -163,8 +163,6 @@ def draw_layout(rng, k: int, radius_m: float, site_m, min_gap_m: float):
     (k, 2) centres uniform inside the site ``min_gap_m`` + radius from the walls, or ``None`` when
     two surfaces are closer than ``min_gap_m`` (the caller draws again). The draw order (k x, then
     k y) is part of the contract: seeded layouts are reproducible across versions."""
-    import numpy as np
-
     x0, x1, y0, y1 = (float(v) for v in site_m)
     margin = layout_margin_m(radius_m, site_m, min_gap_m)
     c = np.stack([rng.uniform(x0 + margin, x1 - margin, k),
@@ -183,5 +181,10 @@ def random_layout(rng, k: int, radius_m: float, site_m, min_gap_m: float,
     for _ in range(max_tries):
         c = draw_layout(rng, k, radius_m, site_m, min_gap_m)
         if c is not None:
-            return [[round(float(x), 3), round(float(y), 3)] for x, y in c]
+            return rounded_layout(c)
     return None
+
+
+def rounded_layout(centres) -> list[list[float]]:
+    """(K, 2) centres as a config value: a list of [x, y] rounded to the millimetre."""
+    return [[round(float(x), 3), round(float(y), 3)] for x, y in centres]
