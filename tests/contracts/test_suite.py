@@ -122,3 +122,21 @@ def test_suite_layouts_are_held_out_from_randomised_training_layouts():
     base = to_object(compose(config="uwmarl_eval").env)
     for lay in draw_layouts(base, SuiteConfig()) + [base.obstacles_m]:
         assert min(layout_shift_m(lay, t) for t in training) >= 2.0
+
+
+def test_suite_scenarios_keep_their_own_layouts_over_a_randomising_base():
+    # a base env that draws a layout per seed (the training option) must not replace the suite's
+    # layouts: the layouts scenario runs on draw_layouts(...), whatever the base says
+    import dataclasses
+
+    from uwmarl.rl.suite import run_scenario
+
+    base = EnvConfig(random_start=True)
+    s = SuiteConfig(episodes=2, horizon=5, n_layouts=1)
+    policy = reference_policy_under_test("heuristic", 2)
+    fixed_rows, (_, scene) = run_scenario(policy, "layouts", base, s)
+    randomising = dataclasses.replace(base, obstacle_layout="random")
+    rows, (_, scene_r) = run_scenario(policy, "layouts", randomising, s)
+    assert rows == fixed_rows
+    lay = draw_layouts(base, s)[0]
+    assert np.allclose(np.asarray(scene_r["obstacles_m"]), np.asarray(lay), atol=1e-3)

@@ -126,7 +126,7 @@ def draw_layouts(base: EnvConfig, s: SuiteConfig) -> list[list[list[float]]]:
         c = scenario.draw_layout(rng, k, r, base.site_m, s.layout_min_gap_m)
         if c is None:
             continue
-        cand = [[round(float(x), 3), round(float(y), 3)] for x, y in c]
+        cand = scenario.rounded_layout(c)
         if layout_shift_m(cand, base.obstacles_m) < s.layout_min_shift_m:
             continue
         layouts.append(cand)
@@ -271,6 +271,9 @@ def run_scenario(policy: PolicyUnderTest, name: str, base: EnvConfig, s: SuiteCo
     """Per-episode metric rows of ``policy`` on scenario ``name`` (envs on ``device``) and the
     first rollout."""
     rows, first = [], None
+    # every scenario sets the obstacles itself (the Table I layout or the suite's draws): a
+    # per-seed training draw (env.obstacle_layout=random) must not replace them
+    base = dataclasses.replace(base, obstacle_layout="fixed")
     for batch in SCENARIOS[name](base, s):
         env = policy_env(policy, batch.env, batch.episodes, batch.seed, device=device)
         horizon = s.horizon or batch.env.max_steps
