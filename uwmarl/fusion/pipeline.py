@@ -19,6 +19,7 @@ import dataclasses
 from pathlib import Path
 
 from uwmarl.envs.config import EnvConfig, LocalizerFeedConfig, SourceConfig
+from uwmarl.fusion.config import TRAIN_SOURCES
 from uwmarl.utils import ConfigError
 from uwmarl.utils.io import atomic_write_bytes, atomic_write_json, atomic_write_text, json_safe
 
@@ -41,8 +42,6 @@ def variants(pipe) -> tuple[tuple[str, str, str], ...]:
 
 def check_pipeline(pipe) -> None:
     """One-line errors for the settings the schema's ranges do not cover."""
-    from uwmarl.fusion.config import TRAIN_SOURCES
-
     if pipe.train_source not in TRAIN_SOURCES:
         raise ConfigError(f"pipeline.train_source={pipe.train_source!r}; choose from "
                           f"{list(TRAIN_SOURCES)}")  # fmt: skip

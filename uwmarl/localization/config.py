@@ -76,14 +76,13 @@ class LocalizerConfig:
     """``g > 0``: two passes, the softmax-mean start alone for every sample, then all the starts
     (top cells and the local scan) only for the samples whose misfit stays above g times its
     expectation under eq 16 noise (:func:`uwmarl.localization.inversion.refine_gated`): the same
-    fixes for the few samples that need them (0.25 % on the 4 km site), at the cost of one start
-    for the rest (README: same accuracy and RMSE as one pass, 5x faster). ``0``: every start
-    for every sample in one pass."""
+    fixes for the few samples that need them (0.86 % on the 4 km site), at the cost of one start
+    for the rest. ``0``: every start for every sample in one pass."""
     refine_retry_iters: int | None = 12
     """``refine_gate > 0``: Levenberg-Marquardt steps of the second pass (``None``:
-    ``refine_iters``); the retried samples also restart from their first-pass result (README:
-    4 + 12 steps give the RMSE of 8 steps in one pass, 1.07x the CRLB, at 77x the inversion's
-    speed on the 4 km site)."""
+    ``refine_iters``); the retried samples also restart from their first-pass result (README,
+    4 km site: 4 + 12 steps give the accuracy and RMSE of 8 steps in one pass, 1.07x the CRLB,
+    at 103x the inversion's speed)."""
     refine_dipole: bool = False
     """Also refine with the heading and the moment unknown (``refined_dipole/...`` metrics and
     the bound with the moment vector unknown, ``crlb_dipole/...``;

@@ -429,23 +429,16 @@ def _refined_dipole(table, test, idx: slice, d, w, starts, plan: DataPlan, e: Ev
                                 eta=plan.noise_eta, floor_v_per_m=plan.noise_floor_v_per_m)
 
     depths = e.refine_source_depths or (plan.spec.source_depth_m,)
+    scan = (e.refine_grid, float(plan.spec.cell_m), 2) if e.refine_grid else None
     t0 = time.perf_counter()
-    best = None
-    for z in depths:  # a profile over the source depth: the least misfit wins per sample
-        b = basis if z == plan.spec.source_depth_m else dipole_basis(nominal_table(plan, z))
-        xy, m, h, phi = refine_dipole(b, d, w, starts, site_m=plan.spec.site_m,
-                                      iters=e.refine_dipole_iters,
-                                      local_grid=(e.refine_grid, float(plan.spec.cell_m), 2)
-                                      if e.refine_grid else None)  # fmt: skip
-        zt = torch.full_like(m, z)
-        if best is None:
-            best = [xy, m, h, phi, zt]
-            continue
-        better = phi < best[3]
-        best = [torch.where(better[:, None], xy, best[0])] + [
-            torch.where(better, new, old) for new, old in zip((m, h, phi, zt), best[1:],
-                                                              strict=True)]  # fmt: skip
-    xy, m, h, _, z_hat = best
+    fits = [refine_dipole(basis if z == plan.spec.source_depth_m
+                          else dipole_basis(nominal_table(plan, z)), d, w, starts,
+                          site_m=plan.spec.site_m, iters=e.refine_dipole_iters, local_grid=scan)
+            for z in depths]  # a profile over the source depth  # fmt: skip
+    pick = torch.stack([f[3] for f in fits]).argmin(0)  # the least misfit wins per sample
+    ar = torch.arange(pick.numel())
+    xy, m, h = (torch.stack([f[j] for f in fits])[pick, ar] for j in range(3))
+    z_hat = torch.tensor(depths, dtype=torch.float64)[pick]
     out = located("refined_dipole", xy, idx, time.perf_counter() - t0, bound_of=bound)
     dh = torch.remainder(h - test["heading"][idx] + math.pi, 2 * math.pi) - math.pi
     out["refined_dipole/heading_err_deg_median"] = float(dh.abs().median()) * 180 / math.pi

@@ -237,24 +237,12 @@ def refine_dipole(basis: BasisForward, d_obs: torch.Tensor, w: torch.Tensor, xy0
     the position, with the moment vector q = m (cos h, sin h) eliminated by weighted linear least
     squares at every position (variable projection: the data are linear in q).
     The earth model bound into ``basis`` (water depth, conductivities, source depth) is assumed
-    known. Starts and the local log-amplitude scan as in :func:`refine` (the scan fits the
-    moment's log-amplitude offset per point). Returns ``(xy (B, 2) m, moment (B,) A*m,
-    heading (B,) rad, misfit (B,))``."""
+    known. Starts as in :func:`refine`; the local scan ranks its points by the eq 15 misfit at
+    their best moment vector (cheap here: one linear solve per point). Returns ``(xy (B, 2) m,
+    moment (B,) A*m, heading (B,) rad, misfit (B,))``."""
     x0, x1, y0, y1 = site_m
     lo = torch.tensor([x0, y0], dtype=torch.float64)
     hi = torch.tensor([x1, y1], dtype=torch.float64)
-    start = xy0.to(torch.float64)
-    start = start if start.ndim == 3 else start[:, None]
-    if local_grid is not None:
-        cand, keep = _scan_points(start, local_grid, lo, hi)
-        with torch.no_grad():
-            ac = data_vector(basis(cand)).transpose(-1, -2)  # (B, n*n, D, 2)
-            q = best_dipole(ac, d_obs[:, None], w[:, None])
-            pred = (ac @ q.unsqueeze(-1)).squeeze(-1)
-            score = (w[:, None] * (d_obs[:, None] - pred)).square().sum(-1)
-            best = score.topk(keep, dim=-1, largest=False).indices
-        start = torch.cat([start, cand.gather(1, best[..., None].expand(-1, -1, 2))], 1)
-    start = torch.maximum(torch.minimum(start, hi), lo)
     dw, ww = d_obs[:, None], w[:, None]
 
     def solve(xy):  # A (B, k, D, 2) and the moment vector of least misfit at xy
@@ -264,6 +252,15 @@ def refine_dipole(basis: BasisForward, d_obs: torch.Tensor, w: torch.Tensor, xy0
     def phi(xy):
         a, q = solve(xy)
         return (ww * (dw - (a @ q.unsqueeze(-1)).squeeze(-1))).square().sum(-1)
+
+    start = xy0.to(torch.float64)
+    start = start if start.ndim == 3 else start[:, None]
+    if local_grid is not None:
+        cand, keep = _scan_points(start, local_grid, lo, hi)
+        with torch.no_grad():
+            best = phi(cand).topk(keep, dim=-1, largest=False).indices
+        start = torch.cat([start, cand.gather(1, best[..., None].expand(-1, -1, 2))], 1)
+    start = torch.maximum(torch.minimum(start, hi), lo)
 
     def residuals(xy):  # variable projection (Kaufman's Jacobian): q eliminated at every xy
         a, da = _basis_and_jacobian(basis, xy)  # (B,k,D,2), (B,k,D,2,2)
