@@ -63,6 +63,9 @@ class AlgorithmConfig:
     after scaling); logged rewards stay in the env's units."""
     loss_function: str = "l2"
     """Critic regression loss: ``l2`` (eqs 38-39) or ``smooth_l1``."""
+    n_step: int = 1
+    """SAC family: critic targets over n env steps (n-step returns, cut at episode ends and at
+    the collector batch's end); 1 is eq 38's one-step target."""
     # --- on-policy (PPO) only
     clip_epsilon: float = 0.2
     """PPO ratio clip."""
@@ -79,7 +82,7 @@ class AlgorithmConfig:
         "n_agents": "[1,8]", "hidden": "[1,)", "depth": "[1,)", "lr": "(0,)", "gamma": "[0,1]",
         "tau": "(0,1]", "alpha": "(0,)", "buffer_size": "[1,)", "batch_size": "[1,)",
         "updates_per_frame": "[0,)", "warmup_frames": "[0,)", "grad_clip": "(0,)",
-        "reward_scale": "(0,)", "clip_epsilon": "(0,)", "gae_lambda": "[0,1]",
+        "reward_scale": "(0,)", "n_step": "[1,)", "clip_epsilon": "(0,)", "gae_lambda": "[0,1]",
         "ppo_epochs": "[1,)", "entropy_coef": "[0,)", "critic_coef": "[0,)"}  # fmt: skip
 
 

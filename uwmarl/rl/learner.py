@@ -8,7 +8,7 @@ soft-updated targets, fixed or tuned alpha, Adam per parameter group, one backwa
 losses per update, and a uniform replay buffer. The algorithms differ only in the critic's inputs
 and the agent count. Fields of ``AlgorithmConfig`` it reads: hidden, depth, lr, gamma, tau, alpha,
 alpha_auto, target_entropy, buffer_size, batch_size, updates_per_frame, warmup_frames, grad_clip,
-reward_scale, loss_function, team_critic, share_actor_params.
+reward_scale, loss_function, n_step, team_critic, share_actor_params.
 
 Every learner offers the same surface to the training loop: ``behaviour(td)`` (collector policy),
 ``actor`` (the policy module), ``observe(batch) -> logs``, ``frames``, ``updates``,
@@ -47,6 +47,44 @@ def prepare_batch(batch: TensorDictBase, *, reward_scale: float, team: bool) -> 
     term = batch.get(("next", *TERMINATED))  # (..., N, 1) broadcasts over D_obs
     batch.set(("next", *OBS), torch.where(term & ~torch.isfinite(nxt), 0.0, nxt))
     return batch
+
+
+#: per-agent count of env steps the stored next observation lies ahead (n-step returns)
+STEPS = ("agents", "steps_to_next_obs")
+
+
+def n_step_batch(batch: TensorDictBase, *, n: int, gamma: float) -> TensorDictBase:
+    """n-step transitions of a collector batch (B, T): for each t the discounted reward
+    sum_{j<k} gamma^j r_{t+j}, the next observation / flags of step t+k-1 and ``STEPS`` = k, where
+    k <= n stops after the first done (an episode boundary) and at the batch's end (T).
+
+    TorchRL's TD0 estimator discounts the bootstrap by gamma^k when ``STEPS`` is present, so the
+    target is the n-step one, y = R^(k) + gamma^k (1 - d) V(x_{t+k}). ``n = 1`` gives the
+    one-step transitions with ``STEPS`` = 1 (the learner then stores the batch as it is).
+    """
+    r = batch.get(("next", *REWARD))  # (B, T, N, 1)
+    done = batch.get(("next", *DONE))
+    T = r.shape[1]
+    ret = torch.zeros_like(r)
+    steps = torch.zeros(r.shape, dtype=torch.long, device=r.device)
+    alive = torch.ones_like(done)
+    for j in range(min(n, T)):
+        # step t + j for every t (beyond the batch's end: not valid)
+        r_j = torch.nn.functional.pad(r[:, j:], (0, 0, 0, 0, 0, j))
+        d_j = torch.nn.functional.pad(done[:, j:], (0, 0, 0, 0, 0, j), value=True)
+        valid = alive & (torch.arange(T, device=r.device) + j < T).view(1, T, 1, 1)
+        ret = ret + torch.where(valid, (gamma ** j) * r_j, 0.0)
+        steps = steps + valid.long()
+        alive = valid & ~d_j
+    out = batch.select(*STORED_KEYS).clone(False)
+    last = (torch.arange(T, device=r.device).view(1, T, 1, 1) + steps - 1)  # (B, T, N, 1)
+    for key in (("next", *OBS), ("next", *DONE), ("next", *TERMINATED)):
+        x = batch.get(key)
+        idx = last.expand(*last.shape[:3], x.shape[-1])
+        out.set(key, x.gather(1, idx))
+    out.set(("next", *REWARD), ret)
+    out.set(STEPS, steps.to(r.dtype))
+    return out
 
 
 def check_finite(losses: dict[str, torch.Tensor], where: str) -> None:
@@ -93,6 +131,7 @@ class OffPolicyLearner:
         grad_clip: float | None,
         reward_scale: float,
         loss_function: str,
+        n_step: int = 1,
         device: torch.device | str = "cpu",
     ) -> None:
         if batch_size > buffer_size:
@@ -102,6 +141,8 @@ class OffPolicyLearner:
             )
         if loss_function not in ("l2", "smooth_l1"):
             raise ConfigError(f"algorithm.loss_function={loss_function!r}: use l2 or smooth_l1")
+        if n_step < 1:
+            raise ConfigError(f"algorithm.n_step={n_step} must be >= 1")
         if updates_per_frame < 0:
             raise ConfigError(f"algorithm.updates_per_frame={updates_per_frame} must be >= 0")
         self.n_agents = n_agents
@@ -129,6 +170,8 @@ class OffPolicyLearner:
         self.loss.set_keys(state_action_value=Q_VALUE, action=ACTION, reward=REWARD, done=DONE,
                            terminated=TERMINATED)  # fmt: skip
         self.loss.make_value_estimator(ValueEstimators.TD0, gamma=gamma)
+        self.loss.value_estimator.set_keys(steps_to_next_obs=STEPS)
+        self.n_step, self.gamma = n_step, gamma
         self.loss.to(device)  # networks, targets, log-alpha (shared with self.actor)
         self.target_updater = SoftUpdate(self.loss, tau=tau)
         self.optimisers = {
@@ -202,7 +245,9 @@ class OffPolicyLearner:
 
         Returns the mean of each logged loss over this batch's updates (empty if none ran).
         """
-        self.buffer.extend(batch.select(*STORED_KEYS).reshape(-1))
+        if self.n_step > 1:
+            batch = n_step_batch(batch, n=self.n_step, gamma=self.gamma)
+        self.buffer.extend(batch.select(*STORED_KEYS, STEPS, strict=False).reshape(-1))
         n_frames = batch.numel()
         self.frames += n_frames
         if self.frames < self.warmup_frames or len(self.buffer) < self.batch_size:
@@ -278,4 +323,5 @@ def off_policy_kwargs(params) -> dict:
         "grad_clip": params.grad_clip,
         "reward_scale": params.reward_scale,
         "loss_function": params.loss_function,
+        "n_step": params.n_step,
     }
