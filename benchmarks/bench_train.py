@@ -1,12 +1,23 @@
-"""MASAC training throughput on CPU at the default settings: frames/s, updates/s, time shares.
+"""MASAC training throughput on CPU: the update against TorchRL's stock composition, and the
+whole training loop (frames/s, updates/s, time shares).
 
-Runs the same pieces as ``uwmarl-train`` (``Collector`` over ``num_envs`` paper-scenario envs with
-random starts, the MASAC learner of ``conf/algorithm/masac.yaml``: hidden 256, batch 256,
-``updates_per_frame`` updates per frame) for ``--batches`` collector batches after the warm-up, and
-times collection (env + policy) and learning (buffer + gradient updates) separately.
+``--updates`` (the default part): gradient updates/s at Table I sizes (hidden 256, batch 256, 2
+AUVs, the env's observation size, auto alpha) of three learners side by side in one process, on
+the same replay contents, timed in alternation, best of ``--rounds``, at each of ``--threads-list``:
 
-    python benchmarks/bench_train.py                     # 1 thread, defaults
-    python benchmarks/bench_train.py --threads 2 --updates-per-frame 0.03
+* ``stock``: TorchRL's stock MASAC composition, the named peer: ``MultiAgentMLP`` actor and
+  centralised twin critics, ``SACLoss`` (TD0), ``SoftUpdate``, one Adam, a uniform
+  ``TensorDictReplayBuffer``; no reward scaling, clipping or checks;
+* ``masac``: the project's learner (``OffPolicyLearner``, the default update);
+* ``masac fast_update``: the same learner with ``algorithm.fast_update=true``.
+
+``--loop``: the same pieces as ``uwmarl-train`` (``Collector`` over ``num_envs`` paper-scenario
+envs with random starts, the MASAC learner of ``conf/algorithm/masac.yaml``,
+``updates_per_frame`` updates per frame) for ``--batches`` collector batches after the warm-up,
+timing collection (env + policy) and learning (buffer + gradient updates) separately.
+
+    python benchmarks/bench_train.py                     # update rates at 1 and 2 threads
+    python benchmarks/bench_train.py --loop --threads 2 --updates-per-frame 0.03
 """
 
 from __future__ import annotations
@@ -18,14 +29,138 @@ import time
 import torch
 
 
+def _transitions(n: int, n_agents: int, obs_dim: int, act_dim: int):
+    from tensordict import TensorDict
+
+    from uwmarl.keys import ACTION, DONE, OBS, REWARD, TERMINATED
+
+    g = torch.Generator().manual_seed(0)
+    done = torch.rand(n, 1, 1, generator=g) < 0.01
+    return TensorDict({
+        OBS: torch.randn(n, n_agents, obs_dim, generator=g),
+        ACTION: torch.rand(n, n_agents, act_dim, generator=g) * 2 - 1,
+        ("next", *OBS): torch.randn(n, n_agents, obs_dim, generator=g),
+        ("next", *REWARD): torch.randn(n, n_agents, 1, generator=g),
+        ("next", *DONE): done.expand(n, n_agents, 1).clone(),
+        ("next", *TERMINATED): done.expand(n, n_agents, 1).clone(),
+    }, [n])  # fmt: skip
+
+
+def stock_masac(*, obs_dim: int, spec, n_agents: int, hidden: int, batch_size: int,
+                buffer_size: int, lr: float, gamma: float, tau: float):
+    """TorchRL's stock MASAC composition; returns ``(update, buffer)``."""
+    from tensordict.nn import NormalParamExtractor, TensorDictModule
+    from torch import nn
+    from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
+    from torchrl.modules import MultiAgentMLP, ProbabilisticActor, TanhNormal, ValueOperator
+    from torchrl.objectives import SACLoss, SoftUpdate, ValueEstimators
+
+    from uwmarl.keys import ACTION, DONE, LOC, LOG_PROB, OBS, Q_VALUE, REWARD, SCALE, TERMINATED
+
+    act_dim = spec.shape[-1]
+    body = nn.Sequential(MultiAgentMLP(n_agent_inputs=obs_dim, n_agent_outputs=2 * act_dim,
+                                       n_agents=n_agents, centralised=False, share_params=False,
+                                       depth=2, num_cells=hidden, activation_class=nn.ReLU),
+                         NormalParamExtractor())  # fmt: skip
+    actor = ProbabilisticActor(TensorDictModule(body, in_keys=[OBS], out_keys=[LOC, SCALE]),
+                               spec=spec, in_keys=[LOC, SCALE], out_keys=[ACTION],
+                               distribution_class=TanhNormal,
+                               distribution_kwargs={"low": spec.space.low,
+                                                    "high": spec.space.high},
+                               return_log_prob=True, log_prob_key=LOG_PROB)  # fmt: skip
+
+    class Critic(nn.Module):
+        def __init__(self):
+            super().__init__()
+            self.mlp = MultiAgentMLP(n_agent_inputs=obs_dim + act_dim, n_agent_outputs=1,
+                                     n_agents=n_agents, centralised=True, share_params=False,
+                                     depth=2, num_cells=hidden, activation_class=nn.ReLU)
+
+        def forward(self, obs, action):
+            return self.mlp(torch.cat([obs, action], -1))
+
+    qvalue = ValueOperator(Critic(), in_keys=[OBS, ACTION], out_keys=[Q_VALUE])
+    loss = SACLoss(actor_network=actor, qvalue_network=qvalue, num_qvalue_nets=2,
+                   alpha_init=0.2, fixed_alpha=False, target_entropy=-float(act_dim),
+                   delay_qvalue=True, action_spec=spec)  # fmt: skip
+    loss.set_keys(state_action_value=Q_VALUE, action=ACTION, reward=REWARD, done=DONE,
+                  terminated=TERMINATED)  # fmt: skip
+    loss.make_value_estimator(ValueEstimators.TD0, gamma=gamma)
+    target = SoftUpdate(loss, tau=tau)
+    opt = torch.optim.Adam(loss.parameters(), lr=lr)
+    buffer = TensorDictReplayBuffer(storage=LazyTensorStorage(buffer_size), batch_size=batch_size)
+
+    def update():
+        out = loss(buffer.sample())
+        (out["loss_actor"] + out["loss_qvalue"] + out["loss_alpha"]).backward()
+        opt.step()
+        opt.zero_grad()
+        target.step()
+
+    return update, buffer
+
+
+def update_rates(threads_list: list[int], rounds: int, n_updates: int) -> None:
+    """Updates/s of the stock composition, the project's learner and its fast update."""
+    from uwmarl.envs import AUVTrackingEnv, EnvConfig
+    from uwmarl.rl.checkpoint import spec_sizes
+    from uwmarl.rl.config import AlgorithmConfig
+    from uwmarl.rl.registry import build_learner
+
+    env = AUVTrackingEnv(EnvConfig(random_start=True), num_envs=1, seed=0)
+    obs_dim, spec = spec_sizes(env)
+    n = env.n_agents
+    params = AlgorithmConfig(alpha_auto=True)
+    data = _transitions(20_000, n, obs_dim, spec.shape[-1])
+    learners = {}
+    torch.manual_seed(0)
+    upd, buf = stock_masac(obs_dim=obs_dim, spec=spec, n_agents=n, hidden=params.hidden,
+                           batch_size=params.batch_size, buffer_size=params.buffer_size,
+                           lr=params.lr, gamma=params.gamma, tau=params.tau)  # fmt: skip
+    buf.extend(data)
+    learners["stock"] = upd
+    for name, fast in (("masac", False), ("masac fast_update", True)):
+        params.fast_update = fast
+        torch.manual_seed(0)
+        learner = build_learner(params, obs_dim=obs_dim, action_spec=spec, n_agents=n)
+        learner.buffer.extend(data)
+        learners[name] = learner.update
+    print(f"machine: {platform.machine()} {platform.processor() or ''}, torch {torch.__version__};"
+          f" update rates, N = {n}, D_obs = {obs_dim}, hidden {params.hidden}, batch "
+          f"{params.batch_size}, best of {rounds} rounds of {n_updates} updates")  # fmt: skip
+    print("| threads | " + " | ".join(f"{k} updates/s" for k in learners)
+          + " | fast_update / stock |")
+    print("|---" * (len(learners) + 2) + "|")
+    for threads in threads_list:
+        torch.set_num_threads(threads)
+        best = dict.fromkeys(learners, 0.0)
+        for _ in range(rounds):
+            for name, update in learners.items():
+                for _ in range(3):  # warm
+                    update()
+                t0 = time.perf_counter()
+                for _ in range(n_updates):
+                    update()
+                best[name] = max(best[name], n_updates / (time.perf_counter() - t0))
+        row = " | ".join(f"{v:.1f}" for v in best.values())
+        print(f"| {threads} | {row} | {best['masac fast_update'] / best['stock']:.2f}x |")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
+    ap.add_argument("--loop", action="store_true", help="time the whole training loop instead")
+    ap.add_argument("--threads-list", type=int, nargs="+", default=[1, 2])
+    ap.add_argument("--rounds", type=int, default=5)
+    ap.add_argument("--updates", type=int, default=40)
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--num-envs", type=int, default=16)
     ap.add_argument("--steps-per-batch", type=int, default=50)
     ap.add_argument("--updates-per-frame", type=float, default=None)
     ap.add_argument("--batches", type=int, default=6)
     args = ap.parse_args()
+    if not args.loop:
+        update_rates(args.threads_list, args.rounds, args.updates)
+        return
     torch.set_num_threads(args.threads)
     torch.manual_seed(0)
     from torchrl.collectors import Collector

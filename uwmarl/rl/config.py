@@ -66,6 +66,12 @@ class AlgorithmConfig:
     n_step: int = 1
     """SAC family: critic targets over n env steps (n-step returns, cut at episode ends and at
     the collector batch's end); 1 is eq 38's one-step target."""
+    fast_update: bool = False
+    """SAC family: the same update (SACLoss, the same initial weights and replay draws; losses
+    equal to float rounding) with less overhead: per-agent networks as stacked weights applied by
+    batched matrix products (:class:`uwmarl.rl.nets.StackedMLP`) instead of MultiAgentMLP's
+    vmapped functional calls, fused Adam, replay rows indexed directly, foreach gradient
+    clipping. Its checkpoints hold the stacked networks (a checkpoint records the switch)."""
     # --- on-policy (PPO) only
     clip_epsilon: float = 0.2
     """PPO ratio clip."""

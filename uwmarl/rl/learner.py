@@ -8,7 +8,7 @@ soft-updated targets, fixed or tuned alpha, Adam per parameter group, one backwa
 losses per update, and a uniform replay buffer. The algorithms differ only in the critic's inputs
 and the agent count. Fields of ``AlgorithmConfig`` it reads: hidden, depth, lr, gamma, tau, alpha,
 alpha_auto, target_entropy, buffer_size, batch_size, updates_per_frame, warmup_frames, grad_clip,
-reward_scale, loss_function, n_step, team_critic, share_actor_params.
+reward_scale, loss_function, n_step, fast_update, team_critic, share_actor_params.
 
 Every learner offers the same surface to the training loop: ``behaviour(td)`` (collector policy),
 ``actor`` (the policy module), ``observe(batch) -> logs``, ``frames``, ``updates``,
@@ -132,6 +132,7 @@ class OffPolicyLearner:
         reward_scale: float,
         loss_function: str,
         n_step: int = 1,
+        fast_update: bool = False,
         device: torch.device | str = "cpu",
     ) -> None:
         if batch_size > buffer_size:
@@ -150,10 +151,12 @@ class OffPolicyLearner:
         # the action bounds parametrise the actor's distribution: on the device from the start
         self.action_spec = action_spec = action_spec.to(device)
         self.actor = make_actor(obs_dim=obs_dim, action_spec=action_spec, n_agents=n_agents,
-                                share_params=share_actor_params, hidden=hidden, depth=depth)
+                                share_params=share_actor_params, hidden=hidden, depth=depth,
+                                stacked=fast_update)  # fmt: skip
         self.qvalue = make_qvalue(obs_dim=obs_dim, act_dim=action_spec.shape[-1],
                                   n_agents=n_agents, centralised=centralised or team_critic,
-                                  share_params=team_critic, hidden=hidden, depth=depth)
+                                  share_params=team_critic, hidden=hidden, depth=depth,
+                                  stacked=fast_update)  # fmt: skip
         # target entropy per AUV: log pi_i is per agent (..., N), so -A, not -N A as "auto" gives
         tgt_ent = -float(action_spec.shape[-1]) if target_entropy is None else target_entropy
         self.loss = SACLoss(
@@ -174,12 +177,17 @@ class OffPolicyLearner:
         self.n_step, self.gamma = n_step, gamma
         self.loss.to(device)  # networks, targets, log-alpha (shared with self.actor)
         self.target_updater = SoftUpdate(self.loss, tau=tau)
+        # the fast update: one fused kernel per Adam step (the same update rule)
+        adam = {"fused": True} if fast_update else {}
         self.optimisers = {
-            "actor": torch.optim.Adam(self.loss.actor_network_params.values(True, True), lr=lr),
-            "qvalue": torch.optim.Adam(self.loss.qvalue_network_params.values(True, True), lr=lr),
+            "actor": torch.optim.Adam(self.loss.actor_network_params.values(True, True), lr=lr,
+                                      **adam),
+            "qvalue": torch.optim.Adam(self.loss.qvalue_network_params.values(True, True), lr=lr,
+                                       **adam),
         }
         if alpha_auto:
-            self.optimisers["alpha"] = torch.optim.Adam([self.loss.log_alpha], lr=lr)
+            self.optimisers["alpha"] = torch.optim.Adam([self.loss.log_alpha], lr=lr, **adam)
+        self.fast_update = fast_update
         self.buffer = TensorDictReplayBuffer(
             storage=LazyTensorStorage(buffer_size, device=device), batch_size=batch_size
         )
@@ -217,9 +225,19 @@ class OffPolicyLearner:
         out = self.loss(batch)
         return {k: out[k] for k in ("loss_actor", "loss_qvalue", "loss_alpha", "alpha", "entropy")}
 
+    def sample(self) -> TensorDictBase:
+        """A uniform sample of ``batch_size`` stored transitions. The fast update indexes the
+        storage directly: the same ``torch.randint`` draw as the buffer's sampler (so the same
+        rows), without the buffer's per-call machinery."""
+        if not self.fast_update:
+            return self.buffer.sample()
+        storage = self.buffer.storage
+        idx = torch.randint(0, len(storage), (self.batch_size,), device=self.device)
+        return storage.get(idx)
+
     def update(self) -> dict[str, float]:
         """One gradient step of actors, critics (and alpha) on a uniform sample; soft update."""
-        batch = prepare_batch(self.buffer.sample(), reward_scale=self.reward_scale, team=self.team)
+        batch = prepare_batch(self.sample(), reward_scale=self.reward_scale, team=self.team)
         out = self.losses(batch)
         check_finite({f"loss/{k[5:]}": out[k] for k in ("loss_actor", "loss_qvalue",
                                                         "loss_alpha")},
@@ -231,7 +249,8 @@ class OffPolicyLearner:
         (out["loss_actor"] + out["loss_qvalue"] + out["loss_alpha"]).backward()
         if self.grad_clip is not None:
             for opt in self.optimisers.values():
-                torch.nn.utils.clip_grad_norm_(opt.param_groups[0]["params"], self.grad_clip)
+                torch.nn.utils.clip_grad_norm_(opt.param_groups[0]["params"], self.grad_clip,
+                                               foreach=self.fast_update or None)
         for opt in self.optimisers.values():
             opt.step()
         self.target_updater.step()
@@ -324,4 +343,5 @@ def off_policy_kwargs(params) -> dict:
         "reward_scale": params.reward_scale,
         "loss_function": params.loss_function,
         "n_step": params.n_step,
+        "fast_update": params.fast_update,
     }

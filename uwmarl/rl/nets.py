@@ -2,7 +2,8 @@
 
 All networks are :class:`torchrl.modules.MultiAgentMLP` over the agent dimension, so one code path
 serves N = 1 (SAC, PPO) and N > 1 (MASAC, ISAC); widths come from the env's specs;
-the TensorDict keys are :mod:`uwmarl.keys`.
+the TensorDict keys are :mod:`uwmarl.keys`. ``stacked=True`` builds the same networks as
+:class:`StackedMLP` (the SAC family's ``algorithm.fast_update``).
 """
 
 from __future__ import annotations
@@ -15,6 +16,65 @@ from torchrl.modules import MultiAgentMLP, ProbabilisticActor, TanhNormal, Value
 from uwmarl.keys import ACTION, LOC, LOG_PROB, OBS, Q_VALUE, SCALE, V_VALUE
 
 
+class StackedMLP(nn.Module):
+    """The network of a :class:`~torchrl.modules.MultiAgentMLP`, with its per-agent weights held
+    as stacked tensors and applied by batched matrix products (``baddbmm``) instead of a
+    ``vmap`` of functional calls over the agents: the same maths with less per-call overhead.
+
+    It is built from a freshly initialised ``MultiAgentMLP`` with the same arguments (the same
+    random draws, so the same initial weights), keeps its weight layout (P, out, in) and its
+    parameter order (weight, bias per layer; SACLoss re-draws its second critic from them in that
+    order), P = 1 with ``share_params``, N otherwise. ``forward`` takes (..., N, F) (several
+    inputs are concatenated on the last dimension, as MultiAgentMLP does) and returns
+    (..., N, n_agent_outputs); ``centralised`` flattens every agent's input for each agent.
+    """
+
+    def __init__(self, *, n_agent_inputs: int, n_agent_outputs: int, n_agents: int,
+                 centralised: bool, share_params: bool, depth: int, num_cells: int,
+                 activation_class: type[nn.Module]) -> None:
+        super().__init__()
+        ref = MultiAgentMLP(n_agent_inputs=n_agent_inputs, n_agent_outputs=n_agent_outputs,
+                            n_agents=n_agents, centralised=centralised,
+                            share_params=share_params, depth=depth, num_cells=num_cells,
+                            activation_class=activation_class)  # fmt: skip
+        self.n_agents, self.centralised, self.n_layers = n_agents, centralised, depth + 1
+        self.activation = activation_class()
+        for i in range(self.n_layers):  # MLP layers sit at Sequential indices 0, 2, 4, ...
+            w = ref.params.get((str(2 * i), "weight")).detach()
+            b = ref.params.get((str(2 * i), "bias")).detach()
+            if w.ndim == 2:  # shared parameters: one network
+                w, b = w.unsqueeze(0), b.unsqueeze(0)
+            self.register_parameter(f"weight_{i}", nn.Parameter(w.clone()))
+            self.register_parameter(f"bias_{i}", nn.Parameter(b.clone()))
+
+    def forward(self, *inputs: torch.Tensor) -> torch.Tensor:
+        x = torch.cat(inputs, -1) if len(inputs) > 1 else inputs[0]
+        batch, n = x.shape[:-2], self.n_agents
+        if self.centralised:  # every network reads the joint input
+            h = x.reshape(1, -1, n * x.shape[-1])
+        else:  # network i reads agent i's input: (N, M, F)
+            h = x.reshape(-1, n, x.shape[-1]).transpose(0, 1)
+        p = self.weight_0.shape[-3]
+        if h.shape[0] < p:  # one joint input for N networks
+            h = h.expand(p, -1, -1)
+        for i in range(self.n_layers):
+            w, b = getattr(self, f"weight_{i}"), getattr(self, f"bias_{i}")
+            if h.shape[0] == p:
+                h = torch.baddbmm(b.unsqueeze(-2), h, w.mT)
+            else:  # one shared network over the N agents' inputs (broadcast)
+                h = torch.matmul(h, w.mT) + b.unsqueeze(-2)
+            if i < self.n_layers - 1:
+                h = self.activation(h)
+        if h.shape[0] != n:  # one shared network: every agent gets its output
+            h = h.expand(n, -1, -1)
+        return h.transpose(0, 1).reshape(*batch, n, h.shape[-1])
+
+
+def agent_mlp(stacked: bool, **kwargs) -> nn.Module:
+    """A per-agent MLP: TorchRL's :class:`MultiAgentMLP`, or its :class:`StackedMLP` form."""
+    return (StackedMLP if stacked else MultiAgentMLP)(**kwargs)
+
+
 def make_actor(
     *,
     obs_dim: int,
@@ -23,6 +83,7 @@ def make_actor(
     share_params: bool,
     hidden: int,
     depth: int,
+    stacked: bool = False,
 ) -> ProbabilisticActor:
     """Decentralised stochastic actors pi_i(a_i | o_i) (eq 37): o_i -> TanhNormal on the box.
 
@@ -31,7 +92,8 @@ def make_actor(
     """
     act_dim = action_spec.shape[-1]
     body = nn.Sequential(
-        MultiAgentMLP(
+        agent_mlp(
+            stacked,
             n_agent_inputs=obs_dim,
             n_agent_outputs=2 * act_dim,
             n_agents=n_agents,
@@ -58,9 +120,9 @@ def make_actor(
 
 
 class _ObsActionMLP(nn.Module):
-    """Q network body: concatenates (o_i, a_i) per agent before a MultiAgentMLP."""
+    """Q network body: concatenates (o_i, a_i) per agent before the per-agent MLP."""
 
-    def __init__(self, mlp: MultiAgentMLP) -> None:
+    def __init__(self, mlp: nn.Module) -> None:
         super().__init__()
         self.mlp = mlp
 
@@ -77,6 +139,7 @@ def make_qvalue(
     share_params: bool,
     hidden: int,
     depth: int,
+    stacked: bool = False,
 ) -> ValueOperator:
     """Soft Q-critic per AUV (eqs 38-39).
 
@@ -84,7 +147,8 @@ def make_qvalue(
     MADDPG form of eqs 37-42); otherwise Q_i(o_i, a_i). ``share_params`` with ``centralised`` is a
     single team critic (all outputs equal). Output (..., N, 1).
     """
-    mlp = MultiAgentMLP(
+    mlp = agent_mlp(
+        stacked,
         n_agent_inputs=obs_dim + act_dim,
         n_agent_outputs=1,
         n_agents=n_agents,

@@ -1,0 +1,112 @@
+"""``algorithm.fast_update``: the stacked networks compute what TorchRL's MultiAgentMLP computes
+from the same initial weights, and a fixed-seed run of the fast update gives the default update's
+losses and parameters to float rounding."""
+
+from __future__ import annotations
+
+import pytest
+import torch
+from tensordict import TensorDict
+from torch import nn
+from torchrl.data import Bounded
+from torchrl.modules import MultiAgentMLP
+
+from uwmarl.keys import ACTION, DONE, OBS, REWARD, TERMINATED
+from uwmarl.rl.learner import OffPolicyLearner
+from uwmarl.rl.nets import StackedMLP
+
+
+@pytest.mark.parametrize("centralised", [False, True])
+@pytest.mark.parametrize("share", [False, True])
+@pytest.mark.parametrize("n_agents", [1, 3])
+@pytest.mark.parametrize("batch", [(5,), (4, 3)])
+def test_stacked_mlp_is_multiagent_mlp(centralised, share, n_agents, batch):
+    kw = dict(n_agent_inputs=7, n_agent_outputs=3, n_agents=n_agents, centralised=centralised,
+              share_params=share, depth=2, num_cells=16, activation_class=nn.ReLU)  # fmt: skip
+    torch.manual_seed(0)
+    ref = MultiAgentMLP(**kw)
+    torch.manual_seed(0)
+    fast = StackedMLP(**kw)
+    x = torch.randn(*batch, n_agents, 7)
+    y_ref, y = ref(x), fast(x)
+    assert y.shape == y_ref.shape == (*batch, n_agents, 3)
+    torch.testing.assert_close(y, y_ref, rtol=1e-6, atol=1e-6)
+    if centralised and share:  # a team network: every agent reads the same output
+        assert torch.equal(y[..., 0, :], y[..., -1, :])
+
+
+def make_learner(fast: bool, *, team: bool = False) -> OffPolicyLearner:
+    spec = Bounded(-1.0, 1.0, shape=(2, 2))
+    return OffPolicyLearner(
+        obs_dim=6, action_spec=spec, n_agents=2, centralised=True, team_critic=team,
+        share_actor_params=False, hidden=32, depth=2, lr=1e-3, gamma=0.99, tau=0.01, alpha=0.2,
+        alpha_auto=True, target_entropy=None, buffer_size=1000, batch_size=64,
+        updates_per_frame=0.0, warmup_frames=0, grad_clip=1.0, reward_scale=0.1,
+        loss_function="l2", fast_update=fast)  # fmt: skip
+
+
+def transitions(n: int = 500) -> TensorDict:
+    g = torch.Generator().manual_seed(1)
+    done = torch.rand(n, 1, 1, generator=g) < 0.05
+    return TensorDict({
+        OBS: torch.randn(n, 2, 6, generator=g),
+        ACTION: torch.rand(n, 2, 2, generator=g) * 2 - 1,
+        ("next", *OBS): torch.randn(n, 2, 6, generator=g),
+        ("next", *REWARD): torch.randn(n, 2, 1, generator=g),
+        ("next", *DONE): done.expand(n, 2, 1).clone(),
+        ("next", *TERMINATED): done.expand(n, 2, 1).clone(),
+    }, [n])  # fmt: skip
+
+
+@pytest.mark.parametrize("team", [False, True])
+def test_fast_update_gives_the_default_updates_losses(team):
+    runs = {}
+    for fast in (False, True):
+        torch.manual_seed(0)
+        learner = make_learner(fast, team=team)
+        learner.buffer.extend(transitions())
+        torch.manual_seed(1)
+        logs = [learner.update() for _ in range(25)]
+        params = learner.loss.qvalue_network_params.flatten_keys(".")
+        runs[fast] = logs, [v.detach().clone() for v in params.values()], learner
+    (logs0, p0, l0), (logs1, p1, l1) = runs[False], runs[True]
+    for a, b in zip(logs0, logs1):
+        for k in a:
+            assert b[k] == pytest.approx(a[k], rel=1e-4, abs=1e-6), k
+    for a, b in zip(p0, p1):  # MultiAgentMLP's layout and order (a shared net: one leading 1)
+        torch.testing.assert_close(b.reshape(a.shape), a, rtol=1e-4, atol=1e-5)
+    obs = transitions(8).get(OBS)
+    loc0 = l0.actor(TensorDict({OBS: obs}, [8])).get(("agents", "loc"))
+    loc1 = l1.actor(TensorDict({OBS: obs}, [8])).get(("agents", "loc"))
+    torch.testing.assert_close(loc1, loc0, rtol=1e-4, atol=1e-5)
+
+
+def test_fast_update_samples_the_buffers_rows():
+    """The direct draw is the buffer sampler's draw: the same rows for the same RNG state."""
+    learner = make_learner(True)
+    learner.buffer.extend(transitions())
+    torch.manual_seed(3)
+    fast = learner.sample()
+    learner.fast_update = False
+    torch.manual_seed(3)
+    stock = learner.sample()
+    assert (fast == stock).all()
+
+
+def test_fast_update_checkpoint_round_trip():
+    torch.manual_seed(0)
+    a = make_learner(True)
+    a.buffer.extend(transitions())
+    for _ in range(3):
+        a.update()
+    b = make_learner(True)
+    b.load_state_dict(a.state_dict())
+    obs = transitions(8).get(OBS)
+    la = a.actor(TensorDict({OBS: obs}, [8])).get(("agents", "loc"))
+    lb = b.actor(TensorDict({OBS: obs}, [8])).get(("agents", "loc"))
+    assert torch.equal(la, lb)
+    torch.manual_seed(5)
+    ra = a.update()
+    torch.manual_seed(5)
+    rb = b.update()
+    assert ra == rb
