@@ -32,9 +32,9 @@ def reference(td: TensorDict, b: int, t: int, n: int, gamma: float):
     """Sum rewards from t until n steps, a done, or the batch's end; return (R, k, last index)."""
     ret, k = torch.zeros(N, 1), 0
     for j in range(t, min(t + n, T)):
-        ret = ret + gamma ** (j - t) * td["next", *REWARD][b, j]
+        ret = ret + gamma ** (j - t) * td.get(("next", *REWARD))[b, j]
         k += 1
-        if bool(td["next", *DONE][b, j, 0, 0]):
+        if bool(td.get(("next", *DONE))[b, j, 0, 0]):
             break
     return ret, k, t + k - 1
 
@@ -47,7 +47,7 @@ def test_n_step_transitions_match_a_per_sample_loop(n, seed):
     for b in range(B):
         for t in range(T):
             ret, k, last = reference(td, b, t, n, gamma)
-            torch.testing.assert_close(out["next", *REWARD][b, t], ret, rtol=1e-6, atol=1e-6)
+            torch.testing.assert_close(out.get(("next", *REWARD))[b, t], ret, rtol=1e-6, atol=1e-6)
             assert (out[STEPS][b, t] == k).all()
             for key in (("next", *OBS), ("next", *DONE), ("next", *TERMINATED)):
                 assert torch.equal(out[key][b, t], td[key][b, last]), (key, b, t)
@@ -84,8 +84,8 @@ def test_td0_target_discounts_the_bootstrap_by_gamma_to_the_k():
     out.set(("next", *((key,) if isinstance(key, str) else key)), v_next)  # V(x_{t+k})
     y = est.value_estimate(out.clone())
     k = out[STEPS]
-    alive = (~out["next", *TERMINATED]).float()
-    torch.testing.assert_close(y, out["next", *REWARD] + 0.9**k * alive * v_next)
+    alive = (~out.get(("next", *TERMINATED))).float()
+    torch.testing.assert_close(y, out.get(("next", *REWARD)) + 0.9**k * alive * v_next)
 
 
 def test_n_step_below_one_is_a_config_error():
