@@ -12,6 +12,7 @@ from uwmarl.rl.checkpoint import spec_sizes
 from uwmarl.rl.config import AlgorithmConfig
 from uwmarl.rl.learner import STORED_KEYS, prepare_batch
 from uwmarl.rl.registry import build_learner
+from uwmarl.utils import ConfigError
 
 SAC_FAMILY = [("masac", 2), ("isac", 2), ("sac", 1)]
 
@@ -144,3 +145,35 @@ def test_team_critic_outputs_one_value_per_team():
     assert not torch.allclose(q_of(learner.qvalue, other)[:, 0], q[:, 0])
     own = q_of(_learner("masac", 2, env, team_critic=False).qvalue, inp)
     assert not torch.allclose(own[:, 0], own[:, 1])
+
+
+@pytest.mark.parametrize("fast", [False, True])
+def test_shared_critic_reads_the_joint_input_in_each_auvs_order(fast):
+    """``share_critic_params=True``: one network, AUV i's value a function of every AUV's (o, a)
+    with its own first, so swapping the two AUVs swaps their values, and AUV 1's action moves
+    AUV 0's value; the critics of the two AUVs are one set of parameters."""
+    env, td = _batch(2)
+    learner = _learner("masac", 2, env, share_critic_params=True, fast_update=fast)
+    inp = td.reshape(-1).select(OBS, ("agents", "action"))
+
+    def q_of(batch):
+        return learner.qvalue(batch.clone()).get(("agents", "state_action_value"))
+
+    q = q_of(inp)
+    assert not torch.allclose(q[:, 0], q[:, 1])
+    swapped = inp.apply(lambda x: x.flip(1))  # AUV 0 <-> AUV 1
+    torch.testing.assert_close(q_of(swapped), q.flip(1))
+    other = inp.clone()
+    other.get(("agents", "action"))[:, 1] *= -1
+    assert not torch.allclose(q_of(other)[:, 0], q[:, 0])
+    n_shared = sum(p.numel() for p in learner.qvalue.parameters())
+    n_own = sum(p.numel() for p in _learner("masac", 2, env).qvalue.parameters())
+    assert n_shared * 2 == n_own
+
+
+def test_shared_critic_needs_centralised_per_auv_critics():
+    env = _env(2)
+    with pytest.raises(ConfigError, match="share_critic_params"):
+        _learner("isac", 2, env, share_critic_params=True)
+    with pytest.raises(ConfigError, match="share_critic_params"):
+        _learner("masac", 2, env, share_critic_params=True, team_critic=True)

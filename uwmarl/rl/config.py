@@ -30,6 +30,11 @@ class AlgorithmConfig:
     decentralised critics Q_i(o_i, a_i) (the ``isac`` ablation)."""
     team_critic: bool = False
     """One shared critic for the team (trained on the team-mean reward) instead of one per AUV."""
+    share_critic_params: bool = False
+    """Centralised critics: one network shared by the AUVs, AUV i reading every AUV's (o, a) in
+    its own order (its own pair first), Q_i = Q(o_i, a_i, o_-i, a_-i), each trained on its own
+    reward; the AUVs are alike, so each AUV's transitions train the one critic (BenchMARL shares
+    critic parameters by default). False: one critic network per AUV (eqs 37-42 as written)."""
     share_actor_params: bool = False
     """All AUVs use one actor network (parameter sharing); false: one actor per AUV."""
     hidden: int = 256

@@ -8,7 +8,8 @@ soft-updated targets, fixed or tuned alpha, Adam per parameter group, one backwa
 losses per update, and a uniform replay buffer. The algorithms differ only in the critic's inputs
 and the agent count. Fields of ``AlgorithmConfig`` it reads: hidden, depth, lr, gamma, tau, alpha,
 alpha_auto, target_entropy, buffer_size, batch_size, updates_per_frame, warmup_frames, grad_clip,
-reward_scale, loss_function, n_step, fast_update, team_critic, share_actor_params.
+reward_scale, loss_function, n_step, fast_update, team_critic, share_actor_params,
+share_critic_params.
 
 Every learner offers the same surface to the training loop: ``behaviour(td)`` (collector policy),
 ``actor`` (the policy module), ``observe(batch) -> logs``, ``frames``, ``updates``,
@@ -116,6 +117,7 @@ class OffPolicyLearner:
         centralised: bool,
         team_critic: bool,
         share_actor_params: bool,
+        share_critic_params: bool = False,
         hidden: int,
         depth: int,
         lr: float,
@@ -142,6 +144,10 @@ class OffPolicyLearner:
             )
         if loss_function not in ("l2", "smooth_l1"):
             raise ConfigError(f"algorithm.loss_function={loss_function!r}: use l2 or smooth_l1")
+        if share_critic_params and (team_critic or not centralised):
+            raise ConfigError("algorithm.share_critic_params=true needs centralised critics "
+                              "(algorithm.centralised_critic=true) and no team critic "
+                              "(algorithm.team_critic=false)")
         if n_step < 1:
             raise ConfigError(f"algorithm.n_step={n_step} must be >= 1")
         if updates_per_frame < 0:
@@ -156,7 +162,7 @@ class OffPolicyLearner:
         self.qvalue = make_qvalue(obs_dim=obs_dim, act_dim=action_spec.shape[-1],
                                   n_agents=n_agents, centralised=centralised or team_critic,
                                   share_params=team_critic, hidden=hidden, depth=depth,
-                                  stacked=fast_update)  # fmt: skip
+                                  stacked=fast_update, ego=share_critic_params)  # fmt: skip
         # target entropy per AUV: log pi_i is per agent (..., N), so -A, not -N A as "auto" gives
         tgt_ent = -float(action_spec.shape[-1]) if target_entropy is None else target_entropy
         self.loss = SACLoss(
@@ -327,6 +333,7 @@ def off_policy_kwargs(params) -> dict:
     return {
         "team_critic": params.team_critic,
         "share_actor_params": params.share_actor_params,
+        "share_critic_params": params.share_critic_params,
         "hidden": params.hidden,
         "depth": params.depth,
         "lr": params.lr,

@@ -130,6 +130,28 @@ class _ObsActionMLP(nn.Module):
         return self.mlp(torch.cat([obs, action], -1))
 
 
+def ego_order(n_agents: int) -> torch.Tensor:
+    """(N, N) agent indices: row i = i first, then the others in index order."""
+    return torch.tensor([[i, *(j for j in range(n_agents) if j != i)]
+                         for i in range(n_agents)])  # fmt: skip
+
+
+class _EgoJointMLP(nn.Module):
+    """Q network body of the shared centralised critic: AUV i's input is every AUV's (o, a) in
+    AUV i's own order (its own pair first, then its team-mates'), fed to one network shared by
+    the AUVs: Q_i(x, a) = Q(o_i, a_i, o_-i, a_-i)."""
+
+    def __init__(self, mlp: nn.Module, n_agents: int) -> None:
+        super().__init__()
+        self.mlp = mlp
+        self.register_buffer("order", ego_order(n_agents), persistent=False)
+
+    def forward(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
+        x = torch.cat([obs, action], -1)  # (..., N, F)
+        joint = x[..., self.order, :]  # (..., N, N, F): row i in AUV i's order
+        return self.mlp(joint.flatten(-2))
+
+
 def make_qvalue(
     *,
     obs_dim: int,
@@ -140,13 +162,25 @@ def make_qvalue(
     hidden: int,
     depth: int,
     stacked: bool = False,
+    ego: bool = False,
 ) -> ValueOperator:
     """Soft Q-critic per AUV (eqs 38-39).
 
     ``centralised``: Q_i(x, a_1..a_N) with x = (o_1..o_N), every agent's input flattened (the
     MADDPG form of eqs 37-42); otherwise Q_i(o_i, a_i). ``share_params`` with ``centralised`` is a
-    single team critic (all outputs equal). Output (..., N, 1).
+    single team critic (all outputs equal). ``ego`` (with ``centralised``): one network shared by
+    the AUVs, AUV i reading the joint input in its own order (:class:`_EgoJointMLP`), so the
+    outputs differ per AUV. Output (..., N, 1).
     """
+    if ego:
+        if not centralised or share_params:
+            raise ValueError("an ego-ordered critic is centralised and not a team critic")
+        mlp = agent_mlp(stacked, n_agent_inputs=n_agents * (obs_dim + act_dim),
+                        n_agent_outputs=1, n_agents=n_agents, centralised=False,
+                        share_params=True, depth=depth, num_cells=hidden,
+                        activation_class=nn.ReLU)  # fmt: skip
+        return ValueOperator(_EgoJointMLP(mlp, n_agents), in_keys=[OBS, ACTION],
+                             out_keys=[Q_VALUE])  # fmt: skip
     mlp = agent_mlp(
         stacked,
         n_agent_inputs=obs_dim + act_dim,
