@@ -124,13 +124,13 @@ def _dipole_problem(spec, n, seed, eta):
 
 
 def test_dipole_basis_is_linear_in_the_moment_vector(make_spec):
-    from uwmarl.localization.inversion import dipole_basis
+    from uwmarl.localization.inversion import DipoleBasis
 
     table = _table(make_spec())
     xy = torch.tensor([[30.0, -70.0], [-150.0, 120.0]], dtype=torch.float64)
     m, h = torch.tensor([0.7, 2.5], dtype=torch.float64), torch.tensor([0.4, -2.2],
                                                                          dtype=torch.float64)
-    basis = dipole_basis(table)(xy)  # (2, 2, R, 3)
+    basis = DipoleBasis(table)(xy)  # (2, 2, R, 3)
     q = torch.stack([m * torch.cos(h), m * torch.sin(h)], -1)
     combined = (basis * q[:, :, None, None]).sum(1)
     torch.testing.assert_close(combined, table(xy, moment=m, heading=h), rtol=1e-10, atol=0)
@@ -140,14 +140,14 @@ def test_dipole_refinement_recovers_position_heading_and_moment(make_spec):
     """Heading and moment unknown, noise-free data, a cell-sized start: position, moment and
     heading come back; the heading is not the data's only unknown, so the known-dipole refinement
     started from the nominal dipole cannot do the same."""
-    from uwmarl.localization.inversion import dipole_basis, refine, refine_dipole
+    from uwmarl.localization.inversion import DipoleBasis, refine, refine_dipole
 
     spec = make_spec()
     table, true, moment, heading, d = _dipole_problem(spec, 8, 2, 0.0)
     w = weights(d, rel_err=0.1, floor_v_per_m=0.0)
     g = torch.Generator().manual_seed(3)
     start = true + (torch.rand(8, 2, generator=g, dtype=torch.float64) - 0.5) * 30
-    xy, m, h, phi = refine_dipole(dipole_basis(table), d, w, start, site_m=spec.site_m, iters=12)
+    xy, m, h, phi = refine_dipole(DipoleBasis(table), d, w, start, site_m=spec.site_m, iters=12)
     assert (xy - true).norm(dim=-1).max() < 1e-3 and phi.max() < 1e-8
     torch.testing.assert_close(m, moment, rtol=1e-5, atol=0)
     dh = torch.remainder(h - heading + torch.pi, 2 * torch.pi) - torch.pi
@@ -157,11 +157,11 @@ def test_dipole_refinement_recovers_position_heading_and_moment(make_spec):
 
 
 def test_dipole_bound_is_above_the_known_bound_and_reached_with_noise(make_spec):
-    from uwmarl.localization.inversion import crlb_rmse_dipole, dipole_basis, refine_dipole
+    from uwmarl.localization.inversion import DipoleBasis, crlb_rmse_dipole, refine_dipole
 
     spec = make_spec()
     table, true, moment, heading, d = _dipole_problem(spec, 60, 4, 0.1)
-    basis = dipole_basis(table)
+    basis = DipoleBasis(table)
     known = crlb_rmse(lambda p: table(p, moment=moment, heading=heading), true, eta=0.1,
                       floor_v_per_m=0.0)  # fmt: skip
     unknown = crlb_rmse_dipole(basis, true, moment, heading, eta=0.1, floor_v_per_m=0.0)
@@ -212,3 +212,27 @@ def test_gated_refinement_retries_only_the_samples_noise_does_not_explain(make_s
     # eq 16 noise with eq 17 weights: the misfit at the truth averages D / 3
     phi_true = (w * (d - data_vector(table(true)))).square().sum(-1)
     assert abs(float(phi_true.mean()) / expected_misfit(d.shape[-1]) - 1) < 0.15
+
+
+def test_closed_form_jacobian_is_the_automatic_derivative(make_spec):
+    """FieldTable.field_and_jacobian (used by every refinement, inversion and bound) against
+    forward-mode AD of the same table (a plain callable takes that path), for per-sample moments
+    and headings, through BoundForward and the dipole basis."""
+    from uwmarl.localization.inversion import BoundForward, DipoleBasis
+
+    spec = make_spec()
+    table = _table(spec)
+    g = torch.Generator().manual_seed(0)
+    x0, x1, y0, y1 = spec.site_m
+    xy = torch.stack([x0 + (x1 - x0) * torch.rand(16, 3, generator=g, dtype=torch.float64),
+                      y0 + (y1 - y0) * torch.rand(16, 3, generator=g, dtype=torch.float64)], -1)
+    mom = 0.3 + 3 * torch.rand(16, 1, generator=g, dtype=torch.float64)
+    head = 6.3 * torch.rand(16, 1, generator=g, dtype=torch.float64)
+    bound = BoundForward(table, mom, head)
+    basis = DipoleBasis(table)
+    for closed, plain in ((bound, lambda p: bound(p)), (basis, lambda p: basis(p))):
+        d, jac = jacobian_xy(closed, xy)
+        d_ad, jac_ad = jacobian_xy(plain, xy)
+        assert torch.equal(d, d_ad)
+        scale = jac_ad.abs().amax(-2, keepdim=True)  # per sample and coordinate
+        assert float(((jac - jac_ad).abs() / scale).max()) < 1e-10

@@ -420,9 +420,9 @@ def _refined_dipole(table, test, idx: slice, d, w, starts, plan: DataPlan, e: Ev
                     located) -> dict[str, float]:
     """The refinement with the heading and the moment unknown (``refined_dipole/...``), its
     bound (``crlb_dipole/...``) and the heading and moment errors."""
-    from uwmarl.localization.inversion import crlb_rmse_dipole, dipole_basis, refine_dipole
+    from uwmarl.localization.inversion import DipoleBasis, crlb_rmse_dipole, refine_dipole
 
-    basis = dipole_basis(table)
+    basis = DipoleBasis(table)
 
     def bound(i: slice) -> torch.Tensor:
         return crlb_rmse_dipole(basis, test["xy"][i], test["moment"][i], test["heading"][i],
@@ -432,7 +432,7 @@ def _refined_dipole(table, test, idx: slice, d, w, starts, plan: DataPlan, e: Ev
     scan = (e.refine_grid, float(plan.spec.cell_m), 2) if e.refine_grid else None
     t0 = time.perf_counter()
     fits = [refine_dipole(basis if z == plan.spec.source_depth_m
-                          else dipole_basis(nominal_table(plan, z)), d, w, starts,
+                          else DipoleBasis(nominal_table(plan, z)), d, w, starts,
                           site_m=plan.spec.site_m, iters=e.refine_dipole_iters, local_grid=scan)
             for z in depths]  # a profile over the source depth  # fmt: skip
     pick = torch.stack([f[3] for f in fits]).argmin(0)  # the least misfit wins per sample

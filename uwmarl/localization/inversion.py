@@ -41,11 +41,17 @@ def noise_std(d: torch.Tensor, *, eta: float, floor_v_per_m: float) -> torch.Ten
 
 
 def jacobian_xy(forward: Forward, xy: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-    """Data ``d(xy)`` ``(B, D)`` and its Jacobian ``dd/dxy`` ``(B, D, 2)`` by forward-mode AD.
+    """Data ``d(xy)`` ``(B, D)`` and its Jacobian ``dd/dxy`` ``(B, D, 2)``.
 
-    Two dual passes (one per coordinate) give the exact derivative of the differentiable
-    forward model at the cost of about two evaluations.
+    A forward with a ``field_and_jacobian(xy)`` method (a :class:`uwmarl.physics.FieldTable`,
+    :class:`BoundForward`, :class:`DipoleBasis`) gives the derivative in closed form, in one
+    pass; any other differentiable forward by forward-mode AD, two dual passes (one per
+    coordinate), the same derivative to rounding at many times the cost.
     """
+    closed = getattr(forward, "field_and_jacobian", None)
+    if closed is not None:
+        field, d_field = closed(xy)  # (..., R, 3), (..., R, 3, 2)
+        return data_vector(field), data_vector(d_field.movedim(-1, -3)).movedim(-2, -1)
     import torch.autograd.forward_ad as fwad
 
     cols = []
@@ -201,16 +207,29 @@ def levenberg_marquardt(forward: Forward, d_obs: torch.Tensor, w: torch.Tensor, 
 BasisForward = Callable[[torch.Tensor], torch.Tensor]
 
 
-def dipole_basis(table) -> BasisForward:
+class DipoleBasis:
     """The :data:`BasisForward` of a :class:`uwmarl.physics.FieldTable` (or any
-    ``table(xy, moment=, heading=)``)."""
+    ``table(xy, moment=, heading=)``): the unit x- and y-directed dipoles, stacked on axis -3;
+    ``field_and_jacobian`` when the table has it."""
 
-    def basis(xy: torch.Tensor) -> torch.Tensor:
+    def __init__(self, table) -> None:
+        self.table = table
+        if hasattr(table, "field_and_jacobian"):
+            self.field_and_jacobian = self._field_and_jacobian
+
+    def _units(self, xy: torch.Tensor):
         one = torch.ones(xy.shape[:-1], dtype=torch.float64)
-        return torch.stack([table(xy, moment=one, heading=0.0 * one),
-                            table(xy, moment=one, heading=0.5 * math.pi * one)], -3)  # fmt: skip
+        return one, ((0.0 * one), (0.5 * math.pi * one))
 
-    return basis
+    def __call__(self, xy: torch.Tensor) -> torch.Tensor:
+        one, headings = self._units(xy)
+        return torch.stack([self.table(xy, moment=one, heading=h) for h in headings], -3)
+
+    def _field_and_jacobian(self, xy: torch.Tensor):
+        one, headings = self._units(xy)
+        pairs = [self.table.field_and_jacobian(xy, moment=one, heading=h) for h in headings]
+        return (torch.stack([f for f, _ in pairs], -3),
+                torch.stack([j for _, j in pairs], -4))  # fmt: skip
 
 
 def best_dipole(a: torch.Tensor, d_obs: torch.Tensor, w: torch.Tensor) -> torch.Tensor:
@@ -386,6 +405,9 @@ class BoundForward:
 
     def __call__(self, xy: torch.Tensor) -> torch.Tensor:
         return self.table(xy, moment=self.moment, heading=self.heading)
+
+    def field_and_jacobian(self, xy: torch.Tensor):
+        return self.table.field_and_jacobian(xy, moment=self.moment, heading=self.heading)
 
     def subset(self, idx: torch.Tensor) -> BoundForward:
         return BoundForward(self.table, self.moment[idx], self.heading[idx])

@@ -333,8 +333,11 @@ class FieldTable:
     #: Source-receiver pairs per evaluation chunk: keeps every intermediate in cache.
     CHUNK_PAIRS = 1 << 15
 
-    def _eval(self, x: torch.Tensor, y: torch.Tensor, px, py, mom) -> torch.Tensor:
-        """Fields for P sources: x, y (P, 1); px, py, mom (P, 1) -> (P, R, 3) complex."""
+    def _eval(self, x: torch.Tensor, y: torch.Tensor, px, py, mom, jac: bool = False):
+        """Fields for P sources: x, y (P, 1); px, py, mom (P, 1) -> (P, R, 3) complex; with
+        ``jac`` also their derivatives with respect to the source's x and y, (P, R, 3, 2)
+        complex, in closed form (the chain rule through the spline, the scaling and the angular
+        assembly: one pass instead of one dual pass per coordinate)."""
         rx, ry = self._rec_xy
         dx, dy = rx - x, ry - y  # (P, R)
         r2 = dx * dx + dy * dy + R_EPS**2
@@ -364,7 +367,8 @@ class FieldTable:
         mxy = 2 * dx * dy
         ax = mxx * px + mxy * py  # (M p)_x
         ay = mxy * px - mxx * py  # (M p)_y
-        pd = (px * dx + py * dy) / (2 * math.pi * self.model.sigma_water)
+        two_pi_sigma = 2 * math.pi * self.model.sigma_water
+        pd = (px * dx + py * dy) / two_pi_sigma
         c0 = -1.0 / (2 * math.pi)
         out = torch.stack(
             [
@@ -377,7 +381,48 @@ class FieldTable:
             ],
             -1,
         )
-        return torch.complex(out[..., :3], out[..., 3:])
+        field = torch.complex(out[..., :3], out[..., 3:])
+        if not jac:
+            return field
+        # derivatives with respect to the source's (x, y): a trailing axis of 2; d(dx) = (-1, 0),
+        # d(dy) = (0, -1)
+        g = lambda a, b: torch.stack([a, b], -1)  # noqa: E731
+        d_r2 = g(-2 * dx, -2 * dy)  # (P, R, 2)
+        d_t = (d_r2 / (2 * r2)[..., None]).reshape(-1, 1, 2)
+        slope = torch.addcmul(2 * c[:, 2], 3 * c[:, 3], t)
+        slope = torch.addcmul(c[:, 1], slope, t)  # d val / d t, (P R, 6)
+        d_val = (slope[..., None] * d_t).view(*dx.shape, 6, 2)
+        dS_re, dC_re, dT_re, dS_im, dC_im, dT_im = d_val.unbind(-2)
+        d_q = d_r2 / self._a2[..., None]
+        d_inv3 = (-1.5 * inv3 / q)[..., None] * d_q
+        d_inv5 = (-2.5 * inv5 / q)[..., None] * d_q
+        d_mxx = g(-2 * dx, 2 * dy)
+        d_mxy = g(-2 * dy, -2 * dx)
+        pxe, pye = px[..., None], py[..., None]
+        d_ax = d_mxx * pxe + d_mxy * pye
+        d_ay = d_mxy * pxe - d_mxx * pye
+        d_pd = g(-px.expand_as(dx), -py.expand_as(dy)) / two_pi_sigma
+        e = lambda v: v[..., None]  # noqa: E731
+
+        def horizontal(S, dS, T, dT, p, a, d_a):
+            return c0 * (dS * p[..., None] * e(inv3) + e(S * p) * d_inv3
+                         + dT * e(a * inv5) + e(T) * d_a * e(inv5) + e(T * a) * d_inv5)
+
+        def vertical(C, dC):
+            return d_pd * e(C * inv3) + e(pd) * dC * e(inv3) + e(pd * C) * d_inv3
+
+        d_out = torch.stack(
+            [
+                horizontal(S_re, dS_re, T_re, dT_re, px, ax, d_ax),
+                horizontal(S_re, dS_re, T_re, dT_re, py, ay, d_ay),
+                vertical(C_re, dC_re),
+                horizontal(S_im, dS_im, T_im, dT_im, px, ax, d_ax),
+                horizontal(S_im, dS_im, T_im, dT_im, py, ay, d_ay),
+                vertical(C_im, dC_im),
+            ],
+            -2,
+        )  # (P, R, 6, 2)
+        return field, torch.complex(d_out[..., :3, :], d_out[..., 3:, :])
 
     def __call__(self, src_xy, *, moment=1.0, heading=0.0) -> torch.Tensor:
         """Fields of sources at ``(x, y, source_depth)``.
@@ -389,6 +434,14 @@ class FieldTable:
         Returns:
             (..., R, 3) complex128 (Ex, Ey, Ez) in V/m.
         """
+        return self._run(src_xy, moment, heading, jac=False)
+
+    def field_and_jacobian(self, src_xy, *, moment=1.0, heading=0.0):
+        """``(field (..., R, 3), d field / d (x, y) (..., R, 3, 2))`` complex128, the derivative
+        in closed form (equal to automatic differentiation of :meth:`__call__` to rounding)."""
+        return self._run(src_xy, moment, heading, jac=True)
+
+    def _run(self, src_xy, moment, heading, *, jac: bool):
         xy = torch.as_tensor(src_xy, dtype=torch.float64) if not torch.is_tensor(src_xy) else src_xy
         if xy.ndim < 1 or xy.shape[-1] != 2:
             raise ValueError(f"src_xy must have shape (..., 2), got {tuple(xy.shape)}")
@@ -408,9 +461,17 @@ class FieldTable:
         parts = [
             self._eval(
                 flat[i : i + step, :1], flat[i : i + step, 1:], p_hat[i : i + step, :1],
-                p_hat[i : i + step, 1:2], mom[i : i + step],
+                p_hat[i : i + step, 1:2], mom[i : i + step], jac=jac,
             )
             for i in range(0, flat.shape[0], step)
         ]
-        out = torch.cat(parts, 0) if parts else torch.empty(0, n_rec, 3, dtype=torch.complex128)
-        return out.reshape(*batch, n_rec, 3).to(device)
+        if not jac:
+            out = torch.cat(parts, 0) if parts else torch.empty(0, n_rec, 3,
+                                                                dtype=torch.complex128)
+            return out.reshape(*batch, n_rec, 3).to(device)
+        if not parts:
+            empty = torch.empty(0, n_rec, 3, dtype=torch.complex128)
+            parts = [(empty, empty[..., None].expand(-1, -1, -1, 2))]
+        out = torch.cat([f for f, _ in parts], 0).reshape(*batch, n_rec, 3).to(device)
+        d_out = torch.cat([d for _, d in parts], 0).reshape(*batch, n_rec, 3, 2).to(device)
+        return out, d_out
