@@ -17,7 +17,8 @@ _run = run_main
 def test_suite_cli_checkpoint_and_errors(tmp_path, monkeypatch, capsys):
     from uwmarl.cli.eval import main
 
-    train(**train_kwargs(compose("train.epochs=1", "env.obs_near_m=4.0"), tmp_path / "ck"))
+    train(**train_kwargs(compose("train.epochs=1", "env.obs_near_m=4.0",
+                                 "env.obs_mate_velocity=true"), tmp_path / "ck"))
     ckpt = tmp_path / "ck" / CHECKPOINT
     out = tmp_path / "suite"
     code, stdout, err = _run(monkeypatch, capsys, main, "suite=quick", f"checkpoint={ckpt}",

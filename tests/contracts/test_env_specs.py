@@ -204,6 +204,36 @@ def test_near_field_block_closed_form():
     assert torch.equal(obs[:, : base.shape[-1]], base)
 
 
+def test_mate_velocity_block_closed_form():
+    """Team-mate motion: AUV 0 heading east at 2 m/s, AUV 1 heading north at 1 m/s (max speed
+    3 m/s). AUV 0 sees v_1 - v_0 = (-2, 1) m/s in its body frame (x ahead, y to port): (-2, 1) / 3;
+    AUV 1 (heading north: body x = north, y = west) sees v_0 - v_1 = (2, -1) in earth axes,
+    i.e. (-1, -2) / 3 in its body frame. The block is appended: every other slice is unchanged."""
+    import math
+
+    from uwmarl.envs import AUVTrackingEnv
+    from uwmarl.envs.config import EnvConfig
+
+    env = AUVTrackingEnv(EnvConfig(obs_near_m=4.0, obs_mate_velocity=True), num_envs=1)
+    td = env.reset()
+    sim = env._sim()
+    sim["eta"] = sim["eta"].clone()
+    sim["eta"][0, :, 2] = torch.tensor([0.0, math.pi / 2])
+    sim["nu"] = torch.tensor([[[2.0, 0.0, 0.0], [1.0, 0.0, 0.0]]])
+    from uwmarl.envs import observation
+
+    geo = observation.geometry(sim, env._scene, env.config.sonar)
+    obs, _ = observation.observation(sim, geo, env._scene, near_m=4.0, radius_m=0.5)
+    block = obs[0][:, env.obs_layout["mate_velocity"]]
+    assert env.obs_dim == 10 + 3 + 16 + 2 + 4 + 2 == obs.shape[-1]
+    want = torch.tensor([[-2.0, 1.0], [-1.0, -2.0]]) / 3.0
+    assert torch.allclose(block, want, atol=1e-6)
+    near = AUVTrackingEnv(EnvConfig(obs_near_m=4.0), num_envs=1).reset()["agents", "observation"]
+    assert torch.equal(td["agents", "observation"][..., : near.shape[-1]], near)
+    one = AUVTrackingEnv(EnvConfig(n_agents=1, obs_mate_velocity=True), num_envs=1)
+    assert "mate_velocity" not in one.obs_layout  # no team-mate, no block
+
+
 def test_capture_hold_respawns_after_k_steps_in_range():
     """capture_reset with capture_hold_steps=3: a static target 1.5 m from AUV 0 stays for two
     steps in range and is respawned (elsewhere, >= respawn_min_dist_m away) on the third."""

@@ -271,6 +271,12 @@ class EnvConfig:
     estimate, between hulls, or from the hull to the obstacle surface (m). The base layout
     normalises positions by the site half-width (1 m = 0.04), too coarse for a network to resolve
     the last metre before a contact; this block resolves it."""
+    obs_mate_velocity: bool = False
+    """Team-mate motion block (beyond the paper's observation, off by default): for each
+    team-mate, its velocity relative to the AUV, in the AUV's body frame, over ``max_speed_mps``
+    (2 per mate, appended last; positions and velocities come over the same acoustic link). The
+    base layout gives team-mates' positions only, so from one observation an AUV cannot tell a
+    team-mate closing at 6 m/s (1.2 m per step) from one at rest."""
     compile: bool = False
     """``torch.compile`` the step's kernels (dynamics, geometry, observation, reward, target
     steering; :mod:`uwmarl.envs.kernels`): faster at large B, results equal to eager ones to float

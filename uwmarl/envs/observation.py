@@ -13,6 +13,8 @@ things in AUV i's body frame)::
                 (zeros unless detected by the sonar, eq 6)
     near field: only with ``obs_near_m > 0``: clip(1 - gap / obs_near_m, 0, 1) to the target,
                 each team-mate (hull to hull) and each detected obstacle (hull to surface)  (N + K)
+    mate motion: only with ``obs_mate_velocity``: for each j != i, v_j - v_i (earth-frame
+                velocities) in AUV i's body frame / max speed                          (2 (N-1))
 
 Global state: every AUV's 7 own features, the true target position and velocity, the broadcast
 estimate, and each obstacle's centre and radius.
@@ -27,7 +29,7 @@ import torch
 from tensordict import TensorDict
 
 from uwmarl.envs import graph, scenario, sonar
-from uwmarl.envs.dynamics import to_body
+from uwmarl.envs.dynamics import to_body, to_earth
 from uwmarl.envs.scene import Scene
 
 
@@ -84,6 +86,10 @@ def observation(sim: dict, geo: dict, scene: Scene, *, near_m: float, radius_m: 
         if k:
             gaps.append(torch.where(geo["detected"], geo["d_obs"] - radius_m, near_m))
         parts.append((1.0 - torch.cat(gaps, -1) / near_m).clamp(0.0, 1.0))
+    if scene.mate_velocity:  # the team-mate motion block (see EnvConfig.obs_mate_velocity)
+        vel = to_earth(sim["nu"][..., :2], ce, se)  # (b, N, 2) earth-frame velocities
+        rel_v = to_body(vel[:, mate_idx] - vel.unsqueeze(-2), c, s) / scene.nu_scale[0]
+        parts.append(rel_v.reshape(b, n, -1))
     return torch.cat(parts, -1), own
 
 

@@ -15,8 +15,13 @@ from torch import Tensor
 from uwmarl.envs import scenario, sonar
 from uwmarl.envs.config import EnvConfig
 
+#: The env settings that shape the observation, with the value a checkpoint written before the
+#: setting existed was trained with: a trained policy is evaluated, resumed or fused with these.
+OBS_LAYOUT_KEYS = {"obs_near_m": 0.0, "obs_mate_velocity": False}
 
-def observation_layout(n_agents: int, n_obstacles: int, *, near: bool = False) -> dict:
+
+def observation_layout(n_agents: int, n_obstacles: int, *, near: bool = False,
+                       mate_velocity: bool = False) -> dict:
     """Slices of AUV i's observation: the one formula of ``D_obs`` (the layout is documented in
     :mod:`uwmarl.envs.observation`)."""
     n, k = n_agents, n_obstacles
@@ -27,8 +32,12 @@ def observation_layout(n_agents: int, n_obstacles: int, *, near: bool = False) -
         "teammates": slice(10, mates),
         "obstacles": slice(mates, mates + 4 * k),
     }
+    end = mates + 4 * k
     if near:
-        layout["near"] = slice(mates + 4 * k, mates + 4 * k + n + k)
+        layout["near"] = slice(end, end + n + k)
+        end += n + k
+    if mate_velocity and n > 1:
+        layout["mate_velocity"] = slice(end, end + 2 * (n - 1))
     return layout
 
 
@@ -63,6 +72,7 @@ class Scene:
     eye: Tensor               # (N, N) bool identity
     mate_idx: Tensor          # (N, N-1) long: the team-mates of each AUV in index order
     obs_layout: dict
+    mate_velocity: bool       # the team-mate motion block is observed (EnvConfig.obs_mate_velocity)
     obs_dim: int
     state_dim: int
     static_state: Tensor      # (3 K,) normalised obstacle centres and radii for the global state
@@ -86,7 +96,8 @@ class Scene:
         eye = torch.eye(n, dtype=torch.bool, device=dev)
         mate_idx = (torch.arange(n, device=dev).repeat(n, 1)[~eye].reshape(n, n - 1) if n > 1
                     else torch.zeros(1, 0, dtype=torch.long, device=dev))  # fmt: skip
-        layout = observation_layout(n, k, near=cfg.obs_near_m > 0)
+        layout = observation_layout(n, k, near=cfg.obs_near_m > 0,
+                                    mate_velocity=cfg.obs_mate_velocity)
 
         def t(v):
             return torch.tensor(v, dtype=f32, device=dev)
@@ -106,6 +117,7 @@ class Scene:
             link_range_m=sonar.link_range_m(**common),
             auv_starts=t(cfg.auv_starts_m[:n]).reshape(-1, 2), target_start=t(cfg.target_start_m),
             eye=eye, mate_idx=mate_idx, obs_layout=layout,
+            mate_velocity="mate_velocity" in layout,
             obs_dim=max(sl.stop for sl in layout.values()), state_dim=7 * n + 6 + 3 * k,
             static_state=_static_state(centres, radii, site_centre, half),
         )  # fmt: skip

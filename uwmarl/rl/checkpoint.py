@@ -13,6 +13,7 @@ from pathlib import Path
 
 import torch
 
+from uwmarl.envs.scene import OBS_LAYOUT_KEYS
 from uwmarl.utils import ConfigError
 from uwmarl.utils.device import rng_state
 from uwmarl.utils.io import load_artifact, stamp
@@ -66,15 +67,15 @@ def check_resumable(state: dict, path, *, algo_dict: dict, env_cfg, n_agents: in
                     epochs: int) -> None:
     """ConfigError naming the differing setting unless ``state`` (read from ``path``) continues
     this run: same algorithm config and AUV count, same observation layout (obstacle count,
-    near-field block), same action mode, and fewer epochs than ``epochs``."""
+    near-field and team-mate motion blocks), same action mode, and fewer epochs than ``epochs``."""
     if state["env"]["n_agents"] != n_agents or state["algorithm"] != algo_dict:
         diff = sorted(k for k in algo_dict if state["algorithm"].get(k) != algo_dict[k])
         raise ConfigError(f"checkpoint {path} does not match this run "
                           f"(algorithm keys differ: {diff or ['n_agents']})")  # fmt: skip
-    for key, have in (("obstacles_m", len(env_cfg.obstacles_m)),
-                      ("obs_near_m", env_cfg.obs_near_m)):  # the observation layout
-        was = state["env"].get(key, 0.0 if key == "obs_near_m" else None)
-        was = len(was) if key == "obstacles_m" else was
+    layout = {"obstacles_m": (len(env_cfg.obstacles_m), len(state["env"]["obstacles_m"]))}
+    for key, default in OBS_LAYOUT_KEYS.items():  # the observation layout
+        layout[key] = (getattr(env_cfg, key), state["env"].get(key, default))
+    for key, (have, was) in layout.items():
         if was != have:
             raise ConfigError(f"checkpoint {path} was trained with env.{key} giving "
                               f"{was}, this run has {have}")  # fmt: skip

@@ -41,6 +41,7 @@ from scipy.optimize import linear_sum_assignment
 
 from uwmarl.envs import AUVTrackingEnv, scenario
 from uwmarl.envs.config import EnvConfig
+from uwmarl.envs.scene import OBS_LAYOUT_KEYS
 from uwmarl.rl.checkpoint import load_checkpoint, spec_sizes, trained_action_space
 from uwmarl.rl.config import SuiteConfig
 from uwmarl.rl.evaluate import REFERENCE_POLICIES, episode_rows, eval_env_config
@@ -197,7 +198,7 @@ class PolicyUnderTest:
     residual_scale: float | None = None
     n_obstacles: int | None = None  # a checkpoint's trained obstacle count (observation size)
     source: str = ""
-    obs_near_m: float | None = None  # a checkpoint's observation layout (``None``: the env's)
+    obs_layout: dict | None = None  # a checkpoint's OBS_LAYOUT_KEYS settings (None: the env's)
 
 
 def checkpoint_policy_under_test(path, device: torch.device | str = "cpu") -> PolicyUnderTest:
@@ -221,8 +222,9 @@ def checkpoint_policy_under_test(path, device: torch.device | str = "cpu") -> Po
             cache["actor"] = learner.actor
         return cache["actor"]
 
+    layout = {key: trained.get(key, default) for key, default in OBS_LAYOUT_KEYS.items()}
     return PolicyUnderTest(algo.name, n, make, mode, scale, n_obstacles=k, source=str(path),
-                           obs_near_m=float(trained.get("obs_near_m", 0.0)))
+                           obs_layout=layout)
 
 
 def reference_policy_under_test(name: str, n_agents: int) -> PolicyUnderTest:
@@ -242,8 +244,8 @@ def policy_env(policy: PolicyUnderTest, env_cfg: EnvConfig, num_envs: int, seed:
             f"env.obstacles_m has {len(env_cfg.obstacles_m)}")
     cfg = eval_env_config(env_cfg, n_agents=policy.n_agents, action_mode=policy.action_mode,
                           residual_scale=policy.residual_scale)
-    if policy.obs_near_m is not None:  # the observation layout the policy was trained on
-        cfg = dataclasses.replace(cfg, obs_near_m=policy.obs_near_m)
+    if policy.obs_layout is not None:  # the observation layout the policy was trained on
+        cfg = dataclasses.replace(cfg, **policy.obs_layout)
     if not cfg.random_start and len(cfg.auv_starts_m) < policy.n_agents:
         raise ConfigError(f"env.auv_starts_m has {len(cfg.auv_starts_m)} starts; the policy "
                           f"has {policy.n_agents} AUVs")  # fmt: skip
