@@ -236,3 +236,33 @@ def test_closed_form_jacobian_is_the_automatic_derivative(make_spec):
         assert torch.equal(d, d_ad)
         scale = jac_ad.abs().amax(-2, keepdim=True)  # per sample and coordinate
         assert float(((jac - jac_ad).abs() / scale).max()) < 1e-10
+
+
+def test_earth_bound_is_above_the_dipole_bound_and_step_independent(make_plan):
+    """With the source depth, water depth and seabed conductivity unknown too, the position bound
+    can only grow (more unknowns, same data), grows measurably, and does not depend on the
+    central-difference steps (halving them moves it by < 1 %)."""
+    from uwmarl.localization.experiment import EARTH_STEPS, earth_table
+    from uwmarl.localization.inversion import DipoleBasis, crlb_rmse_dipole, crlb_rmse_earth
+
+    plan = make_plan(None)
+    spec = plan.spec
+    table, true, moment, heading, _ = _dipole_problem(spec, 40, 7, 0.0)
+    earth = {"source_depth_m": spec.source_depth_m, "water_depth_m": spec.depth_m[1],
+             "log_seabed_s_per_m": float(torch.log(torch.tensor(spec.conductivity_s_per_m[2])))}
+
+    def make(e):
+        return earth_table(plan, e)
+
+    assert torch.equal(make(earth)(true), table(true))  # the nominal earth is the plan's table
+    dipole = crlb_rmse_dipole(DipoleBasis(table), true, moment, heading, eta=0.1,
+                              floor_v_per_m=0.0)  # fmt: skip
+    full = crlb_rmse_earth(make, earth, EARTH_STEPS, true, moment, heading, eta=0.1,
+                           floor_v_per_m=0.0)  # fmt: skip
+    half = crlb_rmse_earth(make, earth, {k: v / 2 for k, v in EARTH_STEPS.items()}, true,
+                           moment, heading, eta=0.1, floor_v_per_m=0.0)  # fmt: skip
+    assert (full >= dipole * (1 - 1e-9)).all() and (full > 1.05 * dipole).any()
+    torch.testing.assert_close(half, full, rtol=1e-2, atol=0.0)
+    one = crlb_rmse_earth(make, earth, {"source_depth_m": 0.05}, true, moment, heading,
+                          eta=0.1, floor_v_per_m=0.0)  # fmt: skip
+    assert (one >= dipole * (1 - 1e-9)).all() and (full >= one * (1 - 1e-9)).all()

@@ -318,6 +318,36 @@ def nominal_table(plan: DataPlan, source_depth_m: float | None = None):
                       conductivity=s.conductivity_s_per_m)
 
 
+#: The earth parameters a bound may treat as unknown (the data option randomises them), with the
+#: central-difference step of each (m, m, ln(S/m)).
+EARTH_STEPS = {"source_depth_m": 0.05, "water_depth_m": 0.05, "log_seabed_s_per_m": 0.01}
+
+
+def unknown_earth(plan: DataPlan) -> tuple[dict[str, float], dict[str, float]]:
+    """The nominal values of the earth parameters ``plan``'s data randomise, and their steps."""
+    s = plan.spec
+    ranges = {"source_depth_m": s.source_depth_range_m, "water_depth_m": s.water_depth_range_m,
+              "log_seabed_s_per_m": s.seabed_conductivity_range_s_per_m}  # fmt: skip
+    nominal = {"source_depth_m": s.source_depth_m, "water_depth_m": s.depth_m[1],
+               "log_seabed_s_per_m": math.log(s.conductivity_s_per_m[2])}  # fmt: skip
+    keys = [k for k, r in ranges.items() if r is not None]
+    return {k: nominal[k] for k in keys}, {k: EARTH_STEPS[k] for k in keys}
+
+
+def earth_table(plan: DataPlan, earth: dict[str, float]):
+    """The forward table of the nominal earth with the parameters in ``earth`` replaced (keys of
+    :data:`EARTH_STEPS`); the seafloor sensors move with the water depth, as in the data."""
+    from uwmarl.physics import FieldTable
+
+    s = plan.spec
+    depth, cond = list(s.depth_m), list(s.conductivity_s_per_m)
+    depth[1] = earth.get("water_depth_m", depth[1])
+    cond[2] = math.exp(earth.get("log_seabed_s_per_m", math.log(cond[2])))
+    return FieldTable(s.sensors(seafloor_m=depth[1]),
+                      source_depth=earth.get("source_depth_m", s.source_depth_m), freq=s.freq_hz,
+                      depth=tuple(depth), conductivity=tuple(cond))  # fmt: skip
+
+
 def evaluate_model(
     model: nn.Module,
     plan: DataPlan,
@@ -349,12 +379,11 @@ def evaluate_model(
     table = nominal_table(plan) if (n_crlb > 0 or n_inversion > 0 or n_refine > 0) else None
 
     def bound(idx: slice) -> torch.Tensor:
-        m, h = test["moment"][idx], test["heading"][idx]
-        return crlb_rmse(lambda p: table(p, moment=m, heading=h), test["xy"][idx],
-                         eta=plan.noise_eta, floor_v_per_m=plan.noise_floor_v_per_m)
+        forward = BoundForward(table, test["moment"][idx], test["heading"][idx])
+        return crlb_rmse(forward, test["xy"][idx], eta=plan.noise_eta,
+                         floor_v_per_m=plan.noise_floor_v_per_m)
 
-    def rms(v: torch.Tensor) -> float:
-        return float(v.double().square().mean().sqrt())
+    rms = _rms
 
     if n_crlb > 0:
         idx = slice(0, min(n_crlb, len(test["label"])))
@@ -416,11 +445,20 @@ def evaluate_model(
     return out
 
 
+def _rms(v: torch.Tensor) -> float:
+    return float(v.double().square().mean().sqrt())
+
+
 def _refined_dipole(table, test, idx: slice, d, w, starts, plan: DataPlan, e: EvalOptions,
                     located) -> dict[str, float]:
     """The refinement with the heading and the moment unknown (``refined_dipole/...``), its
     bound (``crlb_dipole/...``) and the heading and moment errors."""
-    from uwmarl.localization.inversion import DipoleBasis, crlb_rmse_dipole, refine_dipole
+    from uwmarl.localization.inversion import (
+        DipoleBasis,
+        crlb_rmse_dipole,
+        crlb_rmse_earth,
+        refine_dipole,
+    )
 
     basis = DipoleBasis(table)
 
@@ -445,6 +483,12 @@ def _refined_dipole(table, test, idx: slice, d, w, starts, plan: DataPlan, e: Ev
     rel = (m / test["moment"][idx] - 1).abs()
     out["refined_dipole/moment_rel_err_median"] = float(rel.median())
     out["crlb_dipole/rmse_m"] = out["refined_dipole/crlb_rmse_m"]
+    earth, steps = unknown_earth(plan)
+    if steps:  # the bound with the randomised earth parameters unknown too (at the nominal earth)
+        out["crlb_earth/rmse_m"] = _rms(crlb_rmse_earth(
+            lambda e: earth_table(plan, e), earth, steps, test["xy"][idx], test["moment"][idx],
+            test["heading"][idx], eta=plan.noise_eta, floor_v_per_m=plan.noise_floor_v_per_m))
+        out["crlb_earth/n_unknown"] = float(len(steps))
     if e.refine_source_depths:
         true_z = _source_depths(plan, test)[idx]
         out["refined_dipole/source_depth_err_m_median"] = float((z_hat - true_z).abs().median())

@@ -320,6 +320,33 @@ def crlb_rmse_dipole(basis: BasisForward, xy: torch.Tensor, moment: torch.Tensor
     return cov[:, :2, :2].diagonal(dim1=-2, dim2=-1).sum(-1).clamp_min(0).sqrt()
 
 
+def crlb_rmse_earth(make_table: Callable[[dict], object], earth: dict[str, float],
+                    steps: dict[str, float], xy: torch.Tensor, moment: torch.Tensor,
+                    heading: torch.Tensor, *, eta: float, floor_v_per_m: float) -> torch.Tensor:
+    """Cramer-Rao bound on the position RMSE ``(B,)`` m with the heading, the moment and the
+    earth parameters ``earth`` (e.g. source depth, water depth, log seabed conductivity) all
+    unknown: the position block of the inverse Fisher information over (x, y, q_x, q_y, e_1 ..
+    e_m) at the true values. ``make_table(e)`` builds the forward table of the earth ``e`` (a
+    dict like ``earth``); the data's derivative in each ``e_j`` is a central difference over
+    ``e_j +- steps[j]`` (the table is rebuilt for each), the others in closed form. Always >=
+    :func:`crlb_rmse_dipole` at the same values (same noise model)."""
+    with torch.no_grad():
+        a, da = _basis_and_jacobian(DipoleBasis(make_table(earth)), xy)  # (B,D,2), (B,D,2,2)
+        q = torch.stack([moment * torch.cos(heading), moment * torch.sin(heading)], -1)
+        d = (a @ q.unsqueeze(-1)).squeeze(-1)
+        cols = [(da * q[:, None, :, None]).sum(-2), a]
+        for key, h in steps.items():
+            fields = [data_vector(DipoleBasis(make_table({**earth, key: earth[key] + sgn * h}))(
+                xy)).transpose(-1, -2) for sgn in (1.0, -1.0)]  # fmt: skip
+            cols.append(((fields[0] - fields[1]) / (2 * h)) @ q.unsqueeze(-1))
+        jac = torch.cat(cols, -1)  # (B, D, 4 + m)
+    std = noise_std(d, eta=eta, floor_v_per_m=floor_v_per_m)
+    jw = jac / std.clamp_min(1e-300).unsqueeze(-1)
+    fim = jw.transpose(-1, -2) @ jw
+    cov = torch.linalg.inv(fim)
+    return cov[:, :2, :2].diagonal(dim1=-2, dim2=-1).sum(-1).clamp_min(0).sqrt()
+
+
 def _scan_points(start: torch.Tensor, local_grid: tuple[int, float, int], lo: torch.Tensor,
                  hi: torch.Tensor) -> tuple[torch.Tensor, int]:
     """The ``n x n`` scan points of half-width ``half_m`` around each sample's first start
