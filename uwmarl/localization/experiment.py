@@ -383,15 +383,13 @@ def evaluate_model(
         return crlb_rmse(forward, test["xy"][idx], eta=plan.noise_eta,
                          floor_v_per_m=plan.noise_floor_v_per_m)
 
-    rms = _rms
-
     if n_crlb > 0:
         idx = slice(0, min(n_crlb, len(test["label"])))
-        crlb = rms(bound(idx))
+        crlb = _rms(bound(idx))
         out["crlb/rmse_m"] = crlb
         out["crlb/n"] = idx.stop
-        out["test/crlb_ratio_centre"] = rms((centre[idx] - test["xy"][idx]).norm(dim=-1)) / crlb
-        out["test/crlb_ratio_mean"] = rms((mean[idx] - test["xy"][idx]).norm(dim=-1)) / crlb
+        out["test/crlb_ratio_centre"] = _rms((centre[idx] - test["xy"][idx]).norm(dim=-1)) / crlb
+        out["test/crlb_ratio_mean"] = _rms((mean[idx] - test["xy"][idx]).norm(dim=-1)) / crlb
     def problem(n: int):  # (slice, forward model with the samples' nuisances, data, weights)
         idx = slice(0, min(n, len(test["label"])))
         m, h = test["moment"][idx, None], test["heading"][idx, None]
@@ -406,8 +404,8 @@ def evaluate_model(
         res = {f"{prefix}/accuracy": float(hit.double().mean()),
                **error_stats(err, f"{prefix}/err"), f"{prefix}/n": idx.stop,
                f"{prefix}/time_per_sample_s": seconds / idx.stop}
-        res[f"{prefix}/crlb_rmse_m"] = rms(bound_of(idx))
-        res[f"{prefix}/crlb_ratio"] = rms(err) / res[f"{prefix}/crlb_rmse_m"]
+        res[f"{prefix}/crlb_rmse_m"] = _rms(bound_of(idx))
+        res[f"{prefix}/crlb_ratio"] = _rms(err) / res[f"{prefix}/crlb_rmse_m"]
         return res
 
     if n_inversion > 0:

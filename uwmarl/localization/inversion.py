@@ -79,10 +79,18 @@ def crlb_rmse(
     """
     with torch.no_grad():
         d, jac = jacobian_xy(forward, xy)
+    return position_bound(d, jac, eta=eta, floor_v_per_m=floor_v_per_m)
+
+
+def position_bound(d: torch.Tensor, jac: torch.Tensor, *, eta: float,
+                   floor_v_per_m: float) -> torch.Tensor:
+    """``sqrt(trace)`` of the position block (the first two parameters) of the inverse Fisher
+    information ``F = J^T Sigma^-1 J`` for clean data ``d`` ``(B, D)`` and its Jacobian ``jac``
+    ``(B, D, P)`` over (x, y, nuisances...), under the eq 16 noise of :func:`noise_std`."""
     std = noise_std(d, eta=eta, floor_v_per_m=floor_v_per_m)
     jw = jac / std.clamp_min(1e-300).unsqueeze(-1)
-    fim = jw.transpose(-1, -2) @ jw
-    return torch.linalg.inv(fim).diagonal(dim1=-2, dim2=-1).sum(-1).clamp_min(0).sqrt()
+    cov = torch.linalg.inv(jw.transpose(-1, -2) @ jw)
+    return cov[:, :2, :2].diagonal(dim1=-2, dim2=-1).sum(-1).clamp_min(0).sqrt()
 
 
 def weights(d: torch.Tensor, *, rel_err: float, floor_v_per_m: float) -> torch.Tensor:
@@ -308,16 +316,19 @@ def crlb_rmse_dipole(basis: BasisForward, xy: torch.Tensor, moment: torch.Tensor
     the position block of the inverse Fisher information over (x, y, q_x, q_y) at the true
     values (same noise model as :func:`crlb_rmse`, which it equals when the moment vector is
     known). Always >= the known-dipole bound."""
+    d, jac, _ = _dipole_jacobian(basis, xy, moment, heading)
+    return position_bound(d, jac, eta=eta, floor_v_per_m=floor_v_per_m)
+
+
+def _dipole_jacobian(basis: BasisForward, xy: torch.Tensor, moment: torch.Tensor,
+                     heading: torch.Tensor):
+    """Clean data ``(B, D)``, their Jacobian over (x, y, q_x, q_y) ``(B, D, 4)`` and the moment
+    vector q ``(B, 2)`` of dipoles of ``moment`` and ``heading`` at ``xy``."""
     with torch.no_grad():
         a, da = _basis_and_jacobian(basis, xy)  # (B, D, 2), (B, D, 2, 2)
         q = torch.stack([moment * torch.cos(heading), moment * torch.sin(heading)], -1)
         d = (a @ q.unsqueeze(-1)).squeeze(-1)
-        jac = torch.cat([(da * q[:, None, :, None]).sum(-2), a], -1)  # (B, D, 4)
-    std = noise_std(d, eta=eta, floor_v_per_m=floor_v_per_m)
-    jw = jac / std.clamp_min(1e-300).unsqueeze(-1)
-    fim = jw.transpose(-1, -2) @ jw
-    cov = torch.linalg.inv(fim)
-    return cov[:, :2, :2].diagonal(dim1=-2, dim2=-1).sum(-1).clamp_min(0).sqrt()
+        return d, torch.cat([(da * q[:, None, :, None]).sum(-2), a], -1), q
 
 
 def crlb_rmse_earth(make_table: Callable[[dict], object], earth: dict[str, float],
@@ -330,21 +341,14 @@ def crlb_rmse_earth(make_table: Callable[[dict], object], earth: dict[str, float
     dict like ``earth``); the data's derivative in each ``e_j`` is a central difference over
     ``e_j +- steps[j]`` (the table is rebuilt for each), the others in closed form. Always >=
     :func:`crlb_rmse_dipole` at the same values (same noise model)."""
+    d, jac, q = _dipole_jacobian(DipoleBasis(make_table(earth)), xy, moment, heading)
+    cols = [jac]
     with torch.no_grad():
-        a, da = _basis_and_jacobian(DipoleBasis(make_table(earth)), xy)  # (B,D,2), (B,D,2,2)
-        q = torch.stack([moment * torch.cos(heading), moment * torch.sin(heading)], -1)
-        d = (a @ q.unsqueeze(-1)).squeeze(-1)
-        cols = [(da * q[:, None, :, None]).sum(-2), a]
         for key, h in steps.items():
             fields = [data_vector(DipoleBasis(make_table({**earth, key: earth[key] + sgn * h}))(
                 xy)).transpose(-1, -2) for sgn in (1.0, -1.0)]  # fmt: skip
             cols.append(((fields[0] - fields[1]) / (2 * h)) @ q.unsqueeze(-1))
-        jac = torch.cat(cols, -1)  # (B, D, 4 + m)
-    std = noise_std(d, eta=eta, floor_v_per_m=floor_v_per_m)
-    jw = jac / std.clamp_min(1e-300).unsqueeze(-1)
-    fim = jw.transpose(-1, -2) @ jw
-    cov = torch.linalg.inv(fim)
-    return cov[:, :2, :2].diagonal(dim1=-2, dim2=-1).sum(-1).clamp_min(0).sqrt()
+    return position_bound(d, torch.cat(cols, -1), eta=eta, floor_v_per_m=floor_v_per_m)
 
 
 def _scan_points(start: torch.Tensor, local_grid: tuple[int, float, int], lo: torch.Tensor,
