@@ -8,6 +8,8 @@ does not depend on them). Rows:
 * gradient inversion (eqs 15, 17; multi-start Levenberg-Marquardt through the ``FieldTable``):
   wall time per sample, batched over ``--inv-samples`` samples and one sample at a time;
 * the CNN's speed-up per sample over the inversion (batched inversion vs batch-1024 CNN);
+* the Jacobian of the field in the source position at the refinement's starts, in closed form
+  and by forward-mode AD;
 * the refinement (``refine``: ``--refine-iters`` Levenberg-Marquardt steps (default: the
   ``localizer.refine_iters`` default) from two starts (plus the ``--refine-grid`` local scan), here
   the true cell's centre and a point 10 m off it, as a network that found the cell gives them;
@@ -37,7 +39,14 @@ from uwmarl.config import register_all, to_object
 from uwmarl.localization.config import LocalizerConfig
 from uwmarl.localization.evaluate import latency
 from uwmarl.localization.experiment import DataPlan, nominal_table
-from uwmarl.localization.inversion import BoundForward, invert, refine, refine_gated, weights
+from uwmarl.localization.inversion import (
+    BoundForward,
+    invert,
+    jacobian_xy,
+    refine,
+    refine_gated,
+    weights,
+)
 from uwmarl.localization.models import MODELS, build_model, model_kwargs
 from uwmarl.physics import data_vector
 
@@ -120,6 +129,17 @@ def main() -> None:
                              iters=args.refine_iters, local_grid=scan)  # fmt: skip
         times.append((time.perf_counter() - t0) / nr)
     rows["refine/time_per_sample_batched_s"] = min(times)
+    # the Jacobian every Levenberg-Marquardt step needs: closed form vs forward-mode AD (a plain
+    # callable of the same forward takes the AD path), at the refinement's 1024 x 2 starts
+    jac_t = {}
+    for name, fwd in (("closed", forward), ("ad", lambda p: forward(p))):
+        best = float("inf")
+        for _ in range(max(args.repeats, 1)):
+            t0 = time.perf_counter()
+            jacobian_xy(fwd, starts)
+            best = min(best, time.perf_counter() - t0)
+        jac_t[name] = best
+    rows["jacobian/closed_form_s"], rows["jacobian/forward_ad_s"] = jac_t["closed"], jac_t["ad"]
     rows["refine/err_median_m"] = float((xy_r - test["xy"][:nr]).norm(dim=-1).median())
     cnn_refine = 1.0 / rows["cnn/throughput_b1024_per_s"] + rows["refine/time_per_sample_batched_s"]
     rows["cnn_refine/speedup_vs_inversion_per_sample"] = (
@@ -149,6 +169,10 @@ def main() -> None:
           f"median error "
           f"{rows['refine/err_median_m']:.2f} m; CNN + refinement per-sample speed-up over the "
           f"inversion: {rows['cnn_refine/speedup_vs_inversion_per_sample']:.0f}x")
+    print(f"Jacobian of the field at {starts.shape[0]} x {starts.shape[1]} positions x "
+          f"{table.rec.shape[0]} sensors: closed form "
+          f"{rows['jacobian/closed_form_s'] * 1e3:.1f} ms, forward-mode AD "
+          f"{rows['jacobian/forward_ad_s'] * 1e3:.1f} ms")
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps({"machine": machine, **rows}, indent=2) + "\n")
