@@ -17,6 +17,7 @@ envs with random starts, the MASAC learner of ``conf/algorithm/masac.yaml``,
 timing collection (env + policy) and learning (buffer + gradient updates) separately.
 
     python benchmarks/bench_train.py                     # update rates at 1 and 2 threads
+    python benchmarks/bench_train.py --profile           # where the stock update's time goes
     python benchmarks/bench_train.py --loop --threads 2 --updates-per-frame 0.03
 """
 
@@ -146,9 +147,48 @@ def update_rates(threads_list: list[int], rounds: int, n_updates: int) -> None:
         print(f"| {threads} | {row} | {best['masac fast_update'] / best['stock']:.2f}x |")
 
 
+def profile_stock(n_updates: int) -> None:
+    """Where the stock update's time goes at one thread: the torch profiler's self CPU time of
+    the batched matrix products against the whole update."""
+    from torch.profiler import ProfilerActivity, profile
+
+    from uwmarl.envs import AUVTrackingEnv, EnvConfig
+    from uwmarl.rl.checkpoint import spec_sizes
+    from uwmarl.rl.config import AlgorithmConfig
+
+    torch.set_num_threads(1)
+    env = AUVTrackingEnv(EnvConfig(random_start=True), num_envs=1, seed=0)
+    obs_dim, spec = spec_sizes(env)
+    p = AlgorithmConfig()
+    torch.manual_seed(0)
+    update, buf = stock_masac(obs_dim=obs_dim, spec=spec, n_agents=env.n_agents, hidden=p.hidden,
+                              batch_size=p.batch_size, buffer_size=p.buffer_size, lr=p.lr,
+                              gamma=p.gamma, tau=p.tau)  # fmt: skip
+    buf.extend(_transitions(20_000, env.n_agents, obs_dim, spec.shape[-1]))
+    for _ in range(10):
+        update()
+    t0 = time.perf_counter()
+    for _ in range(n_updates):
+        update()
+    wall = (time.perf_counter() - t0) / n_updates
+    with profile(activities=[ProfilerActivity.CPU]) as prof:
+        for _ in range(n_updates):
+            update()
+    self_ms = {e.key: e.self_cpu_time_total / n_updates / 1e3 for e in prof.key_averages()}
+    mm = sum(v for k, v in self_ms.items() if k in ("aten::mm", "aten::addmm", "aten::bmm",
+                                                     "aten::baddbmm"))  # fmt: skip
+    top = sorted(self_ms.items(), key=lambda kv: -kv[1])[:6]
+    print(f"stock update, 1 thread: {wall * 1e3:.1f} ms per update unprofiled; profiled self CPU "
+          f"time per update: matrix products {mm:.1f} ms, all operators "
+          f"{sum(self_ms.values()):.1f} ms; largest: "
+          + ", ".join(f"{k} {v:.2f} ms" for k, v in top))
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--loop", action="store_true", help="time the whole training loop instead")
+    ap.add_argument("--profile", action="store_true",
+                    help="profile the stock update's operators (1 thread) instead")
     ap.add_argument("--threads-list", type=int, nargs="+", default=[1, 2])
     ap.add_argument("--rounds", type=int, default=5)
     ap.add_argument("--updates", type=int, default=40)
@@ -158,6 +198,9 @@ def main() -> None:
     ap.add_argument("--updates-per-frame", type=float, default=None)
     ap.add_argument("--batches", type=int, default=6)
     args = ap.parse_args()
+    if args.profile:
+        profile_stock(args.updates)
+        return
     if not args.loop:
         update_rates(args.threads_list, args.rounds, args.updates)
         return
