@@ -76,17 +76,16 @@ def compose(*overrides: str, config: str = "uwmarl_train", profile: str | None =
 
 
 def train_kwargs(cfg, out_dir, **extra) -> dict:
-    """Keyword arguments of :func:`uwmarl.rl.train.train` from a composed config."""
+    """Keyword arguments of :func:`uwmarl.rl.train.train` from a composed config (the loop's own
+    mapping, :func:`uwmarl.rl.train.loop_arguments`; no figures, no progress bar)."""
+    from uwmarl.rl.train import loop_arguments
+
     algo, env = to_object(cfg.algorithm), to_object(cfg.env)
-    t, e = to_object(cfg.train), to_object(cfg.eval)
     env = dataclasses.replace(env, n_agents=resolve_n_agents(algo.name, algo.n_agents,
                                                              env.n_agents))
-    kw = dict(algorithm=algo, env_cfg=env, epochs=t.epochs, num_envs=t.num_envs,
-              steps_per_epoch=t.steps_per_epoch, steps_per_batch=t.steps_per_batch,
-              eval_every=t.eval_every, eval_episodes=e.episodes, eval_seed=e.seed,
-              eval_horizon=e.max_steps, figure_every=0, seed=int(cfg.seed), out_dir=out_dir,
-              warmup_policy=t.warmup_policy, warmup_noise=t.warmup_noise)
-    kw.update(extra)
+    kw = dict(algorithm=algo, env_cfg=env, seed=int(cfg.seed), out_dir=out_dir,
+              **loop_arguments(to_object(cfg.train), to_object(cfg.eval)))
+    kw.update(figure_every=0, progress=False, **extra)
     return kw
 
 

@@ -70,3 +70,39 @@ def test_identical_runs_give_identical_checkpoint_bytes(tmp_path):
         torch.save({k: state[k] for k in ("learner", "rng", "algorithm", "env")}, buf)
         blobs.append(buf.getvalue())
     assert blobs[0] == blobs[1]
+
+
+def test_checkpoint_selection_keeps_the_best_evaluation_and_leaves_training_as_it_is(tmp_path):
+    """``train.select``: every evaluated row carries its score under the rule, ``best.pt`` is the
+    checkpoint of the earliest best epoch, and the learner ends bit-identical to a run that never
+    evaluates (the evaluation draws on its own generator only). A resumed run carries the best
+    over: its ``best.pt`` and ``select/...`` entries are those of the uninterrupted run."""
+    from uwmarl.rl.train import BEST, SELECTION
+
+    plain = compose("train.epochs=3", "train.eval_every=0")
+    sel = compose("train.epochs=3", "train.eval_every=1", "train.eval_seeds=2",
+                  "train.select=safe_track")
+    train(**train_kwargs(plain, tmp_path / "plain"))
+    train(**train_kwargs(sel, tmp_path / "sel"))
+    fa = _flat_state(load_verified(tmp_path / "plain" / CHECKPOINT))
+    fb = _flat_state(load_verified(tmp_path / "sel" / CHECKPOINT))
+    assert fa.keys() == fb.keys() and all(torch.equal(fa[k], fb[k]) for k in fa)
+
+    rows = load_verified(tmp_path / "sel" / CHECKPOINT)["history"]
+    rule = SELECTION["safe_track"]
+    for r in rows:
+        metrics = {k[len("eval/"):]: v for k, v in r.items() if k.startswith("eval/")}
+        assert metrics["episodes"] == 2 * sel.eval.episodes
+        assert r["select/score"] == rule(metrics)
+    scores = [r["select/score"] for r in rows]
+    best = scores.index(max(scores)) + 1
+    assert [r["select/best_epoch"] for r in rows][-1] == best
+    kept = load_verified(tmp_path / "sel" / BEST)
+    assert kept["epoch"] == best and len(kept["history"]) == best
+
+    train(**train_kwargs(sel, tmp_path / "first", epochs=2))
+    train(**train_kwargs(sel, tmp_path / "second", resume=tmp_path / "first" / CHECKPOINT))
+    again = load_verified(tmp_path / "second" / CHECKPOINT)["history"]
+    assert [(r["select/score"], r["select/best_epoch"]) for r in again] == [
+        (r["select/score"], r["select/best_epoch"]) for r in rows]
+    assert load_verified(tmp_path / "second" / BEST)["epoch"] == best

@@ -70,10 +70,20 @@ def one_line(exc: BaseException) -> str:
     return head
 
 
+#: a typed node's own checks beyond its declared ranges, by schema class name: (module, function)
+NODE_CHECKS = {
+    "EnvConfig": ("uwmarl.envs.validate", "validate_env_config"),
+    "SuiteConfig": ("uwmarl.rl.suite", "validate_suite"),
+    "TrainConfig": ("uwmarl.rl.train", "validate_train"),
+}
+
+
 def validate_tree(cfg: DictConfig) -> None:
     """Validate every typed node of a composed config once: the root ``device``
     (:func:`uwmarl.utils.device.resolve_device`), declared ranges and finiteness
-    (:func:`uwmarl.config.check_ranges`), then the env's and the suite's own checks."""
+    (:func:`uwmarl.config.check_ranges`), then the node's own checks (:data:`NODE_CHECKS`)."""
+    import importlib
+
     from uwmarl.config import to_object
     from uwmarl.utils.device import resolve_device
 
@@ -88,16 +98,9 @@ def validate_tree(cfg: DictConfig) -> None:
         if not dataclasses.is_dataclass(obj):
             continue
         check_ranges(obj, str(key))
-        from uwmarl.envs.config import EnvConfig
-
-        if isinstance(obj, EnvConfig):
-            from uwmarl.envs.validate import validate_env_config
-
-            validate_env_config(obj)
-        if type(obj).__name__ == "SuiteConfig":
-            from uwmarl.rl.suite import validate_suite
-
-            validate_suite(obj)
+        check = NODE_CHECKS.get(type(obj).__name__)
+        if check is not None:
+            getattr(importlib.import_module(check[0]), check[1])(obj)
 
 
 def _combinations(overrides: list[str], multirun: bool) -> list[list[str]]:

@@ -122,6 +122,13 @@ class TrainConfig:
     """Action noise std of the ``heuristic`` warm-up behaviour."""
     eval_every: int = 5
     """Evaluate the deterministic policy every k epochs (and after the last); 0 = never."""
+    eval_seeds: int = 1
+    """Batches of ``eval.episodes`` per in-training evaluation, from seeds ``eval.seed ..
+    eval.seed + eval_seeds - 1`` (the training scenario without respawns)."""
+    select: str | None = None
+    """Checkpoint selection: also keep ``best.pt``, the checkpoint whose in-training evaluation
+    scored highest by this rule (``track``: track ratio; ``safe_track``: track ratio less one per
+    contact and per site exit; ``uwmarl.rl.train.SELECTION``); ``null``: only the last one."""
     figure_every: int = 5
     """Write an eval trajectory figure to TensorBoard every k epochs (0 = never; 5: every eval)."""
     threads: int = 1
@@ -131,7 +138,7 @@ class TrainConfig:
 
     RANGES: ClassVar[dict[str, str]] = {
         "epochs": "[1,)", "num_envs": "[1,)", "steps_per_epoch": "[1,)", "steps_per_batch": "[1,)",
-        "warmup_noise": "[0,)", "eval_every": "[0,)", "figure_every": "[0,)",
+        "warmup_noise": "[0,)", "eval_every": "[0,)", "eval_seeds": "[1,)", "figure_every": "[0,)",
         "threads": "[1,)"}  # fmt: skip
 
 

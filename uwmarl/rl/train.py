@@ -33,11 +33,21 @@ from uwmarl.rl.checkpoint import (
     load_checkpoint,
     spec_sizes,
 )
-from uwmarl.rl.evaluate import WARMUP, eval_env_config, run_episodes
+from uwmarl.rl.evaluate import WARMUP, eval_env_config, seeded_episode_rows
 from uwmarl.rl.metrics import EpisodeStats, summarise
 from uwmarl.rl.registry import algorithm_spec, build_learner, resolve_n_agents
 from uwmarl.utils import ConfigError, TrainingDiverged, atomic_torch_save, atomic_write_json
 from uwmarl.utils.device import set_rng_state
+
+BEST = "best.pt"
+
+#: checkpoint selection rules by ``train.select``: in-training evaluation metrics -> score (higher
+#: is better). ``safe_track``: the track ratio (any AUV) less one per contact and per site exit,
+#: i.e. an episode that ends in a crash counts as if it tracked nothing.
+SELECTION = {
+    "track": lambda m: m["track_ratio"],
+    "safe_track": lambda m: m["track_ratio"] - m["collisions"] - m["exits"],
+}
 
 
 def epoch_seed(seed: int, epoch: int) -> int:
@@ -58,6 +68,14 @@ def check_schedule(*, epochs: int, steps_per_epoch: int, steps_per_batch: int) -
         )
     if epochs < 1:
         raise ConfigError(f"train.epochs={epochs} must be >= 1")
+
+
+def validate_train(train_cfg) -> None:
+    """The checks of a ``train`` node (a ``TrainConfig``) beyond its ranges: the schedule and the
+    selection rule (one-line ConfigErrors naming the key)."""
+    check_schedule(epochs=train_cfg.epochs, steps_per_epoch=train_cfg.steps_per_epoch,
+                   steps_per_batch=train_cfg.steps_per_batch)  # fmt: skip
+    check_selection(train_cfg.select, train_cfg.eval_every)
 
 
 def set_warmup(learner, env: AUVTrackingEnv, *, name: str, noise: float, algorithm: str,
@@ -133,16 +151,49 @@ def collect_and_learn(env: AUVTrackingEnv, learner, stats: EpisodeStats, *, fram
     return row
 
 
-def evaluate_epoch(eval_env, learner, *, horizon: int, seed: int, logger, figure: bool) -> dict:
-    """Deterministic evaluation episodes (``eval/...`` entries); with ``figure``, the first
-    episode goes to TensorBoard as an image."""
-    metrics, rollout = run_episodes(eval_env, learner.actor, horizon=horizon, seed=seed)
+def evaluate_epoch(eval_env, learner, *, horizon: int, seed: int, seeds: int = 1, logger,
+                   figure: bool) -> dict:
+    """Deterministic evaluation episodes from ``seeds`` consecutive seeds from ``seed`` (the
+    un-prefixed means of :func:`summarise`); with ``figure``, the first episode goes to
+    TensorBoard as an image."""
+    rows, rollout = seeded_episode_rows(eval_env, learner.actor, horizon=horizon, seed=seed,
+                                        seeds=seeds)  # fmt: skip
     if logger is not None and figure:
         from uwmarl.envs.render import render_episode
 
         render_episode(rollout, eval_env.scene(), writer=logger.experiment,
                        tag="eval/episode", global_step=learner.frames)  # fmt: skip
-    return _flat("eval", metrics)
+    return summarise(rows)
+
+
+def check_selection(select: str | None, eval_every: int) -> None:
+    """ConfigError unless ``select`` is off or a :data:`SELECTION` rule with evaluations on."""
+    if select is None:
+        return
+    if select not in SELECTION:
+        raise ConfigError(f"train.select={select!r}: use {' or '.join(SELECTION)} (or null)")
+    if not eval_every:
+        raise ConfigError(f"train.select={select} scores the in-training evaluations: "
+                          "train.eval_every must be > 0")  # fmt: skip
+
+
+def carry_best(history: list[dict], resume, out: Path) -> tuple[float, int]:
+    """(best score, its epoch) of a resumed run's history, with that epoch's ``best.pt`` copied
+    next to the resumed checkpoint into ``out``; ``(-inf, 0)`` (the next evaluation writes
+    ``best.pt``) for a fresh run or when the resumed folder holds no ``best.pt`` of that epoch."""
+    scores = [(r["select/score"], -r["epoch"]) for r in history if "select/score" in r]
+    if not scores or resume is None:
+        return -math.inf, 0
+    score, neg_epoch = max(scores)  # the earliest of equal scores, as the loop keeps it
+    src, dst = Path(resume).parent / BEST, out / BEST
+    if src.is_file() and src.resolve() != dst.resolve():
+        state = load_checkpoint(src)
+        if state["epoch"] != -neg_epoch:
+            return -math.inf, 0
+        atomic_torch_save(state, dst)
+    elif not src.is_file():
+        return -math.inf, 0
+    return score, -neg_epoch
 
 
 def log_row(logger, row: dict, step: int) -> None:
@@ -170,6 +221,8 @@ def train(
     seed: int,
     warmup_policy: str = "random",
     warmup_noise: float = 0.3,
+    eval_seeds: int = 1,
+    select: str | None = None,
     out_dir: str | Path,
     resume: str | Path | None = None,
     logger=None,
@@ -184,9 +237,18 @@ def train(
 
     ``logger``: a TorchRL logger (``log_scalar``) or ``None``. Writes ``checkpoint.pt`` and
     ``history.json`` into ``out_dir`` after every epoch.
+
+    ``select``: a :data:`SELECTION` rule; after every in-training evaluation (``eval_seeds``
+    batches of ``eval_episodes`` from ``eval_seed``: the training scenario, seeds no training
+    epoch uses) the score goes into the row (``select/score``) and, when it beats every earlier
+    one, the checkpoint is also written as ``best.pt`` (``select/best_epoch``: its epoch). The
+    evaluation draws on the eval env's own generator only, so selection leaves training as it is.
     """
     out, ckpt = Path(out_dir), Path(out_dir) / CHECKPOINT
     check_schedule(epochs=epochs, steps_per_epoch=steps_per_epoch, steps_per_batch=steps_per_batch)
+    check_selection(select, eval_every)
+    if eval_seeds < 1:
+        raise ConfigError(f"train.eval_seeds={eval_seeds} must be >= 1")
     device = torch.device(device)
     torch.manual_seed(seed)
     env = AUVTrackingEnv(env_cfg, num_envs=num_envs, seed=epoch_seed(seed, 0), device=device)
@@ -202,6 +264,7 @@ def train(
     if resume is not None:
         history, start = resume_from(learner, resume, algo_dict=algo_dict, env_cfg=env_cfg,
                                      n_agents=n, epochs=epochs, device=device)  # fmt: skip
+    best_score, best_epoch = carry_best(history, resume, out) if select else (-math.inf, 0)
     eval_env = None
     if eval_every:
         eval_env = AUVTrackingEnv(eval_env_config(env_cfg, n_agents=n,
@@ -229,12 +292,23 @@ def train(
         last = epoch + 1 == epochs
         if eval_env is not None and ((epoch + 1) % eval_every == 0 or last):
             figure = bool(figure_every) and ((epoch + 1) % figure_every == 0 or last)
-            row.update(evaluate_epoch(eval_env, learner, horizon=eval_horizon or env_cfg.max_steps,
-                                      seed=eval_seed, logger=logger, figure=figure))  # fmt: skip
+            metrics = evaluate_epoch(eval_env, learner, seed=eval_seed, seeds=eval_seeds,
+                                     horizon=eval_horizon or env_cfg.max_steps, logger=logger,
+                                     figure=figure)  # fmt: skip
+            row.update(_flat("eval", metrics))
+            if select is not None:
+                row["select/score"] = SELECTION[select](metrics)
+        improved = row.get("select/score", -math.inf) > best_score
+        if improved:
+            best_score, best_epoch = row["select/score"], epoch + 1
+        if select is not None:
+            row["select/best_epoch"] = best_epoch
         history.append(row)
-        atomic_torch_save(checkpoint_state(learner, algorithm=algo_dict, env=env_dict,
-                                           epoch=epoch + 1, history=history, device=device),
-                          ckpt)  # fmt: skip
+        state = checkpoint_state(learner, algorithm=algo_dict, env=env_dict, epoch=epoch + 1,
+                                 history=history, device=device)  # fmt: skip
+        atomic_torch_save(state, ckpt)
+        if improved:
+            atomic_torch_save(state, out / BEST)
         atomic_write_json(out / "history.json", history)
         log_row(logger, row, learner.frames)
         if bar is not None:
@@ -296,5 +370,5 @@ def loop_arguments(train_cfg, eval_cfg) -> dict:
         eval_every=train_cfg.eval_every, eval_episodes=eval_cfg.episodes, eval_seed=eval_cfg.seed,
         eval_horizon=eval_cfg.max_steps, figure_every=train_cfg.figure_every,
         warmup_policy=train_cfg.warmup_policy, warmup_noise=train_cfg.warmup_noise,
-        progress=train_cfg.progress,
+        eval_seeds=train_cfg.eval_seeds, select=train_cfg.select, progress=train_cfg.progress,
     )  # fmt: skip
