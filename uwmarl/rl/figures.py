@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from uwmarl.rl.metrics import mean_ci
+from uwmarl.utils.stats import mean_ci
 
 ORDER = ("masac", "isac", "sac", "ppo")
 

@@ -26,8 +26,9 @@ import math
 
 import numpy as np
 import torch
-from scipy import stats
 from tensordict import TensorDictBase
+
+from uwmarl.utils.stats import mean_ci
 
 _SUMS = ("team", "within_any", "within_all", "dist", "connected", "lambda2", "collisions",
          "exits", "steps")
@@ -136,17 +137,6 @@ def summarise(rows: list[dict[str, float]]) -> dict[str, float]:
         out[k] = sum(vals) / len(vals) if vals else math.nan
     out["contact_rate"] = sum(not math.isnan(r["time_to_contact_s"]) for r in rows) / len(rows)
     return out
-
-
-def mean_ci(x: np.ndarray, axis: int = 0) -> tuple[np.ndarray, np.ndarray]:
-    """Mean and 95 % CI half-width (Student t) along ``axis``; half-width 0 for one sample."""
-    x = np.asarray(x, dtype=float)
-    n = x.shape[axis]
-    m = np.nanmean(x, axis=axis)
-    if n < 2:
-        return m, np.zeros_like(m)
-    half = stats.t.ppf(0.975, n - 1) * np.nanstd(x, axis=axis, ddof=1) / math.sqrt(n)
-    return m, half
 
 
 def ci95(rows: list[dict[str, float]]) -> dict[str, float]:

@@ -312,7 +312,7 @@ def run_suite(policy: PolicyUnderTest, base: EnvConfig, s: SuiteConfig, *, log=N
 def across_seeds(per_seed: list[list[dict]], label: str) -> list[dict]:
     """One row per scenario: the mean over seeds of each metric's per-seed mean, and
     ``<metric>_ci95`` its 95 % CI half-width over seeds (Student t; 0 for one seed)."""
-    from uwmarl.rl.metrics import mean_ci
+    from uwmarl.utils.stats import mean_ci
 
     out = []
     for rows in zip(*per_seed):
