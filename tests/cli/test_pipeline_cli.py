@@ -56,11 +56,14 @@ def test_pipeline_site_mismatch_is_one_line(tmp_path):
 
 def test_pipeline_trains_with_the_localizer_in_the_loop(tmp_path):
     # Algorithm 1 as written: the policy trains on the localizer's estimate (every 10 steps) and
-    # is evaluated at refresh 1 (the default) and 5
-    res = _run(tmp_path, "pipeline.train_source=localizer", "pipeline.extra_refresh=[5]")
+    # is evaluated at refresh 1 (the default) and 5; with checkpoint selection the fused
+    # evaluation uses the selected checkpoint
+    res = _run(tmp_path, "pipeline.train_source=localizer", "pipeline.extra_refresh=[5]",
+               "train.select=safe_track")
     assert res.returncode == 0, res.stderr[-2000:]
     m = json.loads((tmp_path / "metrics.json").read_text())
     assert m["train_source"] == "localizer" and m["train_refresh_every"] == 10
+    assert m["policy_checkpoint"] == str(tmp_path / "policy" / "best.pt")
     for prefix in ("fused", "fused_r5", "heuristic_fused_r5", "truth"):
         assert 0.0 <= m[f"{prefix}/table1/track_ratio"] <= 1.0
     import torch

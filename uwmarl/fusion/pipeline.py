@@ -73,13 +73,15 @@ def train_localizer(pipe, loc, data, physics, *, seed: int, out: Path,
 def train_policy(pipe, algorithm, env, train, evaluation, *, seed: int, out: Path,
                  device="cpu") -> str:
     """Train the stage-2 policy into ``out`` on ``device`` (or reuse ``pipe.policy_checkpoint``);
-    the checkpoint path. The run folder is the one ``uwmarl-train`` writes."""
+    the checkpoint path: the selected ``best.pt`` when ``train.select`` is set, else the last
+    one. The run folder is the one ``uwmarl-train`` writes."""
     if pipe.policy_checkpoint:
         return str(pipe.policy_checkpoint)
-    from uwmarl.rl.train import train_run
+    from uwmarl.rl.checkpoint import CHECKPOINT
+    from uwmarl.rl.train import BEST, train_run
 
     train_run(algorithm, env, train, evaluation, seed=seed, out_dir=out, device=device)
-    return str(out / "checkpoint.pt")
+    return str(out / (BEST if train.select else CHECKPOINT))
 
 
 def check_sites(base: EnvConfig, data) -> EnvConfig:
