@@ -1,8 +1,8 @@
 # @package _global_
-# Fig 3's learning-rate search: each model at four rates with the same short budget (6 epochs of
+# Fig 3's learning-rate search: each model at five rates with the same short budget (6 epochs of
 # the shared recipe: fresh positions, cosine decay), chosen on the validation split (the sweep's
-# summary.md from uwmarl-localize-figures; the test split plays no part). The picks are the
-# models' `lr` in conf/localizer/*.yaml (README Stage 1b).
+# summary.md from uwmarl-localize-figures; the test split plays no part). The picks train the
+# seeds of fig3_seeds (README Stage 1b); the models' defaults stay the shared 3e-3.
 #   uwmarl-localize -m +experiment=fig3_lr
 localizer:
   epochs: 6
@@ -13,4 +13,4 @@ hydra:
   sweeper:
     params:
       localizer: cnn,elman,bp
-      localizer.lr: 3e-4,1e-3,3e-3,1e-2
+      localizer.lr: 3e-4,1e-3,3e-3,1e-2,3e-2
