@@ -168,7 +168,7 @@ def summarise_sweep(root: str | Path) -> dict:
         best = selected.get(model)
         if best is None or g["val/best_accuracy_mean"] > best["val/best_accuracy_mean"]:
             selected[model] = g
-    return {"groups": list(groups.values()),
+    return {"groups": sorted(groups.values(), key=lambda g: _setting_key(g["settings"])),
             "selected": {m: g["settings"] for m, g in selected.items()}}
 
 
@@ -249,6 +249,12 @@ def plot_against(summary: dict, out_dir: str | Path) -> list[str]:
         plt.close(fig)
         written.append(path.name)
     return written
+
+
+def _setting_key(settings: dict) -> tuple:
+    """Sort key of a group's settings: by key, numbers by value before other strings."""
+    return tuple((k, 0, float(v), "") if _is_number(v) else (k, 1, 0.0, str(v))
+                 for k, v in sorted(settings.items()))
 
 
 def _is_number(v) -> bool:
