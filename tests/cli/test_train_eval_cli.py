@@ -67,10 +67,11 @@ def test_train_cli_writes_run_folder_and_figures(tmp_path, monkeypatch, capsys):
 
     run = tmp_path / "runs" / "masac_0"
     code, out, err = _run(monkeypatch, capsys, train_main, "profile=quick", "train.epochs=1",
-                          f"hydra.run.dir={run}")  # fmt: skip
+                          "train.select=safe_track", f"hydra.run.dir={run}")  # fmt: skip
     assert code == 0, err
     assert out.strip().splitlines()[-1] == str(run)
-    for f in ("run.json", "history.json", "metrics.json", CHECKPOINT, CHECKPOINT + ".sha256"):
+    for f in ("run.json", "history.json", "metrics.json", CHECKPOINT, CHECKPOINT + ".sha256",
+              "best.pt", "best.pt.sha256"):
         assert (run / f).is_file(), f
     assert list((run / "tb").rglob("events.out.tfevents*"))
     figs = tmp_path / "figs"

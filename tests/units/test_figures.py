@@ -35,3 +35,14 @@ def test_last_epochs_mean_and_variance():
     assert s["var"] == pytest.approx(np.mean([c[-50:].var(ddof=1) for c in curves]))
     per_auv = last_epochs(_runs(curves), last=50, key="train/agent_reward")["masac"]
     assert per_auv["mean"] == pytest.approx(want / 2)
+
+
+def test_wall_time_figure_has_a_panel_per_logged_key():
+    from uwmarl.rl.figures import eval_vs_wall_time
+
+    row = {"time/collect_s": 1.0, "time/learn_s": 2.0, "eval/track_ratio": 0.5,
+           "eval/collisions": 0.1}
+    plain = {"masac": [[{"epoch": 1, **row}, {"epoch": 2, **row}]]}
+    assert len(eval_vs_wall_time(plain).axes) == 2
+    selected = {"masac": [[{"epoch": 1, **row, "select/score": 0.4}]]}
+    assert len(eval_vs_wall_time(selected).axes) == 3

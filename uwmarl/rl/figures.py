@@ -138,10 +138,15 @@ def summary(runs: dict) -> dict:
 
 
 def eval_vs_wall_time(runs: dict, keys=(("eval/track_ratio", "eval track ratio (any AUV)"),
-                                        ("eval/collisions", "eval contacts / episode"))) -> Figure:
+                                        ("eval/collisions", "eval contacts / episode"),
+                                        ("select/score", "selection score (train.select)"))
+                      ) -> Figure:
     """In-training evaluation of every seed against its training wall time (collection + updates,
-    minutes): where a budget would meet a floor."""
-    fig = Figure(figsize=(11, 4), dpi=110)
+    minutes): where a budget would meet a floor. A key no run logged (``select/score`` without
+    ``train.select``) gets no panel."""
+    logged = {k for hs in runs.values() for h in hs for r in h for k in r}
+    keys = [(k, label) for k, label in keys if k in logged] or list(keys[:1])
+    fig = Figure(figsize=(5.5 * len(keys), 4), dpi=110)
     for i, (key, label) in enumerate(keys):
         ax = fig.add_subplot(1, len(keys), i + 1)
         for j, algo in enumerate(_ordered(runs)):
