@@ -203,8 +203,9 @@ def _fmt(key: str, v: float) -> str:
 
 def plot_against(summary: dict, out_dir: str | Path) -> list[str]:
     """For every setting with numeric values that the sweep varies (besides ``seed``): accuracy
-    (CNN, refined) and RMSE (softmax mean, refined, CRLB) against it, one line per combination
-    of the other settings, seed means with 95 % CI bars (``vs_<key>.png``). Returns the files."""
+    (validation, test, refined) and RMSE (softmax mean, refined, CRLB) against it, one colour per
+    combination of the other settings, seed means with 95 % CI bars (``vs_<key>.png``). Returns
+    the files written."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -212,6 +213,10 @@ def plot_against(summary: dict, out_dir: str | Path) -> list[str]:
 
     groups = summary["groups"]
     keys = sorted({k for g in groups for k in g["settings"]})
+    common = set.intersection(*(set(g["settings"].items()) for g in groups))
+    panels = ((0, "val/best_accuracy", ":"), (0, "test/accuracy", "-"),
+              (0, "refined/accuracy", "--"), (1, "test/err_mean_rmse_m", "-"),
+              (1, "refined/err_rmse_m", "--"), (1, "crlb/rmse_m", ":"))  # fmt: skip
     written = []
     for key in keys:
         vals = {g["settings"].get(key) for g in groups}
@@ -219,30 +224,28 @@ def plot_against(summary: dict, out_dir: str | Path) -> list[str]:
             continue
         lines: dict[str, list] = {}
         for g in groups:
-            rest = ", ".join(f"{k}={v}" for k, v in sorted(g["settings"].items()) if k != key)
+            rest = ", ".join(f"{k}={v}" for k, v in sorted(g["settings"].items())
+                             if k != key and (k, v) not in common)
             lines.setdefault(rest, []).append(g)
-        fig, (ax_a, ax_r) = plt.subplots(1, 2, figsize=(10, 4))
-        for rest, gs in lines.items():
+        fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
+        for c, (rest, gs) in enumerate(lines.items()):
             gs = sorted(gs, key=lambda g: float(g["settings"][key]))
             x = [float(g["settings"][key]) for g in gs]
-            for ax, metric, style in ((ax_a, "test/accuracy", "-o"),
-                                      (ax_a, "refined/accuracy", "--s"),
-                                      (ax_r, "test/err_mean_rmse_m", "-o"),
-                                      (ax_r, "refined/err_rmse_m", "--s"),
-                                      (ax_r, "crlb/rmse_m", ":^")):  # fmt: skip
+            for panel, metric, style in panels:
                 y = [g[metric + "_mean"] for g in gs]
                 if all(map(math.isnan, y)):
                     continue
-                ax.errorbar(x, y, yerr=[g[metric + "_ci95"] for g in gs], fmt=style, ms=4,
-                            capsize=3, label=f"{SUMMARY_METRICS[metric]}" + (f" ({rest})"
-                                                                             if rest else ""))
-        for ax, ylabel in ((ax_a, "cell accuracy (test)"), (ax_r, "RMSE (m)")):
+                axes[panel].errorbar(x, y, yerr=[g[metric + "_ci95"] for g in gs], ls=style,
+                                     marker="o", ms=3, capsize=3, color=f"C{c}",
+                                     label=SUMMARY_METRICS[metric] + (f", {rest}" if rest
+                                                                      else ""))  # fmt: skip
+        for ax, ylabel in zip(axes, ("cell accuracy", "RMSE (m)")):
             ax.set_xscale("log")
             ax.set_xlabel(key)
             ax.set_ylabel(ylabel)
             ax.grid(alpha=0.3, which="both")
             ax.legend(fontsize=6)
-        ax_r.set_yscale("log")
+        axes[1].set_yscale("log")
         fig.tight_layout()
         path = Path(out_dir) / f"vs_{key}.png"
         fig.savefig(path, dpi=120)
