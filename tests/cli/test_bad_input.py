@@ -112,6 +112,7 @@ CASES = [
     (L, ["localizer.batch_size=0"], "localizer.batch_size=0"),
     (L, ["localizer.kernels=[4,0]"], "localizer.kernels[1]=0"),
     (L, ["localizer.num_threads=-1"], "localizer.num_threads=-1"),
+    (L, ["localizer.factored_loss=true", "localizer.head=dense"], "localizer.factored_loss"),
     (L, ["localizer=nope"], "localizer/nope"),
     (F, ["field.n_sources=1"], "field.n_sources=1"),
     (L, ["+experiment=nope"], "experiment/nope"),

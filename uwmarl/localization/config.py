@@ -53,6 +53,11 @@ class LocalizerConfig:
     lr_schedule: str = "cosine"
     """``constant`` (the paper) or ``cosine`` (decay to 0 over the run)."""
     weight_decay: float = 0.0
+    factored_loss: bool = False
+    """Separable head: train on its factored loss, ``CE(columns) + CE(rows)``, which equals the
+    softmax cross-entropy over every cell exactly (other rounding), at O(nx + ny) instead of
+    O(nx ny) per sample: what fine grids need (10 m cells over 4 km are 160,000 cells).
+    Validation, test and the saved model use the full logits either way."""
     eval_batch_size: int = 4096
     n_inversion: int = 100
     """Test samples also located by gradient inversion (eqs 15, 17); 0 = skip it."""
@@ -119,3 +124,12 @@ class LocalizerConfig:
 
 
 register("localizer", LocalizerConfig)
+
+
+def validate_localizer(loc: LocalizerConfig) -> None:
+    """The checks of a ``localizer`` node beyond its ranges (one-line ConfigErrors)."""
+    from uwmarl.utils.errors import ConfigError
+
+    if loc.factored_loss and loc.head != "separable":
+        raise ConfigError(f"localizer.factored_loss=true needs localizer.head=separable, not "
+                          f"{loc.head}")  # fmt: skip

@@ -171,6 +171,7 @@ def train_run(
     out_dir: Path,
     progress: bool = True,
     device: torch.device | str = "cpu",
+    factored_loss: bool = False,
     **recipe: object,
 ) -> dict[str, float]:
     """Train localizer ``name`` on ``plan``'s data on ``device``; return test metrics of the best
@@ -211,6 +212,7 @@ def train_run(
         eval_batch_size=evaluation.eval_batch_size,
         progress=progress,
         device=device,
+        factored_loss=factored_loss,
         **recipe,
     )
     train_s = time.perf_counter() - t1
@@ -239,7 +241,7 @@ def train_from_config(loc, plan: DataPlan, *, seed: int, out_dir: Path, progress
     return train_run(
         plan, name=loc.name, model_kwargs=model_kwargs(loc.name, loc),
         evaluation=EvalOptions.from_config(loc), seed=seed, out_dir=out_dir, progress=progress,
-        device=device,
+        device=device, factored_loss=loc.factored_loss,
         **{key: getattr(loc, key) for key in RECIPE_KEYS},
     )  # fmt: skip
 

@@ -65,11 +65,25 @@ class SeparableLogits(nn.Module):
         super().__init__()
         self.ny, self.nx = grid_shape
         self.linear = nn.Linear(n_in, self.nx + self.ny)
+        self.factored = False  # True: forward gives the (N, nx + ny) column and row logits
 
     def forward(self, h: torch.Tensor) -> torch.Tensor:
         ab = self.linear(h)
+        if self.factored:
+            return ab
         a, b = ab[:, : self.nx], ab[:, self.nx :]
         return (b[:, :, None] + a[:, None, :]).flatten(1)
+
+    def loss_and_hits(self, ab: torch.Tensor, labels: torch.Tensor):
+        """The cross-entropy of the cell softmax from the factored logits ``ab`` (mean over the
+        batch) and which predictions hit their cell. The softmax factorises, so
+        ``-log q[iy * nx + ix] = CE(a, ix) + CE(b, iy)`` exactly, and the most probable cell is
+        (argmax a, argmax b): the loss and accuracy of the full logits at O(nx + ny) cost instead
+        of O(nx ny)."""
+        a, b = ab[:, : self.nx], ab[:, self.nx :]
+        ix, iy = labels % self.nx, labels // self.nx
+        loss = nn.functional.cross_entropy(a, ix) + nn.functional.cross_entropy(b, iy)
+        return loss, (a.argmax(-1) == ix) & (b.argmax(-1) == iy)
 
 
 HEADS = ("dense", "separable")

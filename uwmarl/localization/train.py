@@ -47,10 +47,30 @@ def check_recipe(*, epochs: int, batch_size: int, lr: float, lr_schedule: str) -
         raise ConfigError(f"unknown localizer.lr_schedule '{lr_schedule}'; use {LR_SCHEDULES}")
 
 
-def fit_epoch(model, opt, sched, loss_fn, x, labels, perm, *, batch_size: int,
+def full_objective(logits: torch.Tensor, labels: torch.Tensor):
+    """Softmax cross-entropy over every cell (eqs 28-29, batch mean) and the argmax hits."""
+    return nn.functional.cross_entropy(logits, labels), logits.argmax(-1) == labels
+
+
+def separable_head(model: nn.Module):
+    """The model's :class:`~uwmarl.localization.models.SeparableLogits` head, or ``None``."""
+    from uwmarl.localization.models import SeparableLogits
+
+    return next((m for m in model.modules() if isinstance(m, SeparableLogits)), None)
+
+
+def head_off(head) -> None:
+    """Back to full logits (evaluation, checkpoints, every other caller of the model)."""
+    if head is not None:
+        head.factored = False
+
+
+def fit_epoch(model, opt, sched, objective, x, labels, perm, *, batch_size: int,
               bar_label: str, progress: bool) -> tuple[float, int]:
     """One pass of minibatches over ``perm``: (summed loss, correct predictions). ``x``,
-    ``labels`` and ``perm`` are on the model's device."""
+    ``labels`` and ``perm`` are on the model's device; ``objective(outputs, labels)`` gives the
+    batch's mean loss and its hits (:func:`full_objective`, or the separable head's
+    ``loss_and_hits`` on factored outputs)."""
     model.train()
     loss_sum, correct = 0.0, 0
     # per-step bar on a terminal only; logs get the one-line epoch summary
@@ -58,14 +78,13 @@ def fit_epoch(model, opt, sched, loss_fn, x, labels, perm, *, batch_size: int,
                disable=not (progress and sys.stderr.isatty()))  # fmt: skip
     for idx in bar:
         xb, yb = x[idx], labels[idx]
-        logits = model(xb)
-        loss = loss_fn(logits, yb)
+        loss, hits = objective(model(xb), yb)
         opt.zero_grad(set_to_none=True)
         loss.backward()
         opt.step()
         sched.step()
         loss_sum += float(loss.detach()) * idx.numel()
-        correct += int((logits.argmax(-1) == yb).sum())
+        correct += int(hits.sum())
     return loss_sum, correct
 
 
@@ -101,6 +120,7 @@ def train(
     eval_batch_size: int = 4096,
     progress: bool = True,
     device: torch.device | str = "cpu",
+    factored_loss: bool = False,
 ) -> list[dict[str, float]]:
     """Train ``model`` in place on ``device`` (moved there first, with its optimiser); return the
     per-epoch history. The data may live on the CPU: each epoch's inputs go to ``device``.
@@ -108,7 +128,9 @@ def train(
     ``train_data(epoch)`` gives that epoch's training inputs ``(N, C, H, W)`` and int64 labels
     ``(N,)`` (fresh noise or fresh positions per epoch, or the same tensors; N fixed).
     ``checkpoint_meta`` is stored in every checkpoint next to the weights (model name,
-    constructor arguments, input shape, grid).
+    constructor arguments, input shape, grid). ``factored_loss``: train a separable head on its
+    factored loss (the same loss and accuracy, ``localizer.factored_loss``); validation and the
+    saved model use the full logits either way.
     """
     check_recipe(epochs=epochs, batch_size=batch_size, lr=lr, lr_schedule=lr_schedule)
     torch.manual_seed(seed)
@@ -123,7 +145,11 @@ def train(
     sched = torch.optim.lr_scheduler.LambdaLR(
         opt, lambda s: lr_factor(lr_schedule, s, total)
     )
-    loss_fn = nn.CrossEntropyLoss()  # eqs 28-29: softmax + cross-entropy on the logits
+    head = separable_head(model)
+    if factored_loss and head is None:
+        raise ConfigError("localizer.factored_loss=true needs the separable softmax layer "
+                          "(localizer.head=separable)")  # fmt: skip
+    objective = head.loss_and_hits if factored_loss else full_objective
     writer = SummaryWriter(log_dir=str(out_dir / "tb"))
     history: list[dict[str, float]] = []
     best = -1.0
@@ -134,17 +160,22 @@ def train(
             x, train_labels = train_data(epoch)
         perm = torch.randperm(n, generator=shuffle)
         lr_now = opt.param_groups[0]["lr"]
-        loss_sum, correct = fit_epoch(model, opt, sched, loss_fn, x.to(device),
-                                      train_labels.to(device), perm.to(device),
-                                      batch_size=batch_size, bar_label=f"epoch {epoch}/{epochs}",
-                                      progress=progress)  # fmt: skip
+        if factored_loss:
+            head.factored = True
+        try:
+            loss_sum, correct = fit_epoch(model, opt, sched, objective, x.to(device),
+                                          train_labels.to(device), perm.to(device),
+                                          batch_size=batch_size, progress=progress,
+                                          bar_label=f"epoch {epoch}/{epochs}")  # fmt: skip
+        finally:
+            head_off(head)
         train_s = time.perf_counter() - t0
         val_logits = predict_logits(model, val_inputs, batch_size=eval_batch_size, device=device)
         row = {
             "epoch": epoch,
             "train/loss": loss_sum / n,
             "train/accuracy": correct / n,
-            "val/loss": float(loss_fn(val_logits, val_labels)),
+            "val/loss": float(nn.functional.cross_entropy(val_logits, val_labels)),
             "val/accuracy": float((val_logits.argmax(-1) == val_labels).double().mean()),
             "train/lr": lr_now,
             "time/epoch_s": time.perf_counter() - t0,
