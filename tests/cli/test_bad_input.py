@@ -59,6 +59,7 @@ CASES = [
     (T, ["train.steps_per_batch=-1"], "train.steps_per_batch=-1"),
     (T, ["train.eval_every=-1"], "train.eval_every=-1"),
     (T, ["train.eval_seeds=0"], "train.eval_seeds=0"),
+    (T, ["algorithm.actor_ema=0"], "algorithm.actor_ema=0"),
     (T, ["train.select=best"], "train.select='best'"),
     (T, ["train.select=track", "train.eval_every=0"], "train.select=track"),
     (T, ["train.figure_every=-2"], "train.figure_every=-2"),

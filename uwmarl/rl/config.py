@@ -77,6 +77,12 @@ class AlgorithmConfig:
     batched matrix products (:class:`uwmarl.rl.nets.StackedMLP`) instead of MultiAgentMLP's
     vmapped functional calls, fused Adam, replay rows indexed directly, foreach gradient
     clipping. Its checkpoints hold the stacked networks (a checkpoint records the switch)."""
+    actor_ema: float | None = None
+    """SAC family: also keep a Polyak average of the actor's weights, ``w_avg <- (1 - r) w_avg +
+    r w`` after every update at this rate r (1e-3: an average over ~1000 updates, two epochs of
+    the recipe): the deployed policy (in-training evaluation and selection, ``uwmarl-eval``, the
+    suite, the pipeline), while the learned actor keeps collecting and training. ``null``: the
+    learned actor is deployed."""
     # --- on-policy (PPO) only
     clip_epsilon: float = 0.2
     """PPO ratio clip."""
@@ -93,7 +99,7 @@ class AlgorithmConfig:
         "n_agents": "[1,8]", "hidden": "[1,)", "depth": "[1,)", "lr": "(0,)", "gamma": "[0,1]",
         "tau": "(0,1]", "alpha": "(0,)", "buffer_size": "[1,)", "batch_size": "[1,)",
         "updates_per_frame": "[0,)", "warmup_frames": "[0,)", "grad_clip": "(0,)",
-        "reward_scale": "(0,)", "n_step": "[1,)", "clip_epsilon": "(0,)", "gae_lambda": "[0,1]",
+        "reward_scale": "(0,)", "n_step": "[1,)", "actor_ema": "(0,1]", "clip_epsilon": "(0,)", "gae_lambda": "[0,1]",
         "ppo_epochs": "[1,)", "entropy_coef": "[0,)", "critic_coef": "[0,)"}  # fmt: skip
 
 

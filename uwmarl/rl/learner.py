@@ -8,15 +8,18 @@ soft-updated targets, fixed or tuned alpha, Adam per parameter group, one backwa
 losses per update, and a uniform replay buffer. The algorithms differ only in the critic's inputs
 and the agent count. Fields of ``AlgorithmConfig`` it reads: hidden, depth, lr, gamma, tau, alpha,
 alpha_auto, target_entropy, buffer_size, batch_size, updates_per_frame, warmup_frames, grad_clip,
-reward_scale, loss_function, n_step, fast_update, team_critic, share_actor_params,
+reward_scale, loss_function, n_step, fast_update, actor_ema, team_critic, share_actor_params,
 share_critic_params.
 
 Every learner offers the same surface to the training loop: ``behaviour(td)`` (collector policy),
-``actor`` (the policy module), ``observe(batch) -> logs``, ``frames``, ``updates``,
-``state_dict()`` / ``load_state_dict()``.
+``actor`` (the learned policy module), ``policy`` (the deployed one: ``actor``, or its weight
+average with ``actor_ema``), ``observe(batch) -> logs``, ``frames``, ``updates``,
+``state_dict()`` / ``load_state_dict()``, ``load_policy_state()`` (the networks only).
 """
 
 from __future__ import annotations
+
+import copy
 
 import torch
 from tensordict import TensorDictBase
@@ -135,6 +138,7 @@ class OffPolicyLearner:
         loss_function: str,
         n_step: int = 1,
         fast_update: bool = False,
+        actor_ema: float | None = None,
         device: torch.device | str = "cpu",
     ) -> None:
         if batch_size > buffer_size:
@@ -194,6 +198,12 @@ class OffPolicyLearner:
         if alpha_auto:
             self.optimisers["alpha"] = torch.optim.Adam([self.loss.log_alpha], lr=lr, **adam)
         self.fast_update = fast_update
+        # the deployed policy: the learned actor, or a Polyak average of its weights
+        self.actor_ema = actor_ema
+        self.policy = self.actor
+        if actor_ema is not None:
+            self.policy = copy.deepcopy(self.actor).requires_grad_(False)
+            self._ema_pairs = (list(self.policy.parameters()), list(self.actor.parameters()))
         self.buffer = TensorDictReplayBuffer(
             storage=LazyTensorStorage(buffer_size, device=device), batch_size=batch_size
         )
@@ -260,6 +270,9 @@ class OffPolicyLearner:
         for opt in self.optimisers.values():
             opt.step()
         self.target_updater.step()
+        if self.actor_ema is not None:
+            with torch.no_grad():
+                torch._foreach_lerp_(*self._ema_pairs, self.actor_ema)
         self.updates += 1
         names = {"loss_actor": "loss/actor", "loss_qvalue": "loss/qvalue",
                  "loss_alpha": "loss/alpha", "alpha": "loss/alpha_value", "entropy": "loss/entropy"}
@@ -291,15 +304,25 @@ class OffPolicyLearner:
     def state_dict(self) -> dict:
         """Everything needed to continue exactly: networks, targets, log-alpha (all in the loss
         module), optimisers, replay buffer and counters."""
-        return {
+        state = {
             "loss": self.loss.state_dict(),
             "optimisers": {k: o.state_dict() for k, o in self.optimisers.items()},
             "buffer": buffer_state(self.buffer),
             "counters": {"frames": self.frames, "updates": self.updates, "credit": self._credit},
         }
+        if self.actor_ema is not None:
+            state["policy"] = self.policy.state_dict()
+        return state
+
+    def load_policy_state(self, state: dict) -> None:
+        """The deployed policy's weights from a ``state_dict`` (the networks, without the
+        optimisers and the replay buffer): what evaluation needs of a checkpoint."""
+        self.loss.load_state_dict(state["loss"])
+        if self.actor_ema is not None:
+            self.policy.load_state_dict(state["policy"])
 
     def load_state_dict(self, state: dict) -> None:
-        self.loss.load_state_dict(state["loss"])
+        self.load_policy_state(state)
         for k, o in self.optimisers.items():
             o.load_state_dict(state["optimisers"][k])
         load_buffer_state(self.buffer, state["buffer"])
@@ -351,4 +374,5 @@ def off_policy_kwargs(params) -> dict:
         "loss_function": params.loss_function,
         "n_step": params.n_step,
         "fast_update": params.fast_update,
+        "actor_ema": params.actor_ema,
     }

@@ -218,8 +218,8 @@ def checkpoint_policy_under_test(path, device: torch.device | str = "cpu") -> Po
             obs_dim, action_spec = spec_sizes(env)
             learner = build_learner(algo, obs_dim=obs_dim, action_spec=action_spec, n_agents=n,
                                     device=device)  # fmt: skip
-            learner.loss.load_state_dict(state["learner"]["loss"])
-            cache["actor"] = learner.actor
+            learner.load_policy_state(state["learner"])
+            cache["actor"] = learner.policy
         return cache["actor"]
 
     layout = {key: trained.get(key, default) for key, default in OBS_LAYOUT_KEYS.items()}

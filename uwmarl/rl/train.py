@@ -156,7 +156,7 @@ def evaluate_epoch(eval_env, learner, *, horizon: int, seed: int, seeds: int = 1
     """Deterministic evaluation episodes from ``seeds`` consecutive seeds from ``seed`` (the
     un-prefixed means of :func:`summarise`); with ``figure``, the first episode goes to
     TensorBoard as an image."""
-    rows, rollout = seeded_episode_rows(eval_env, learner.actor, horizon=horizon, seed=seed,
+    rows, rollout = seeded_episode_rows(eval_env, learner.policy, horizon=horizon, seed=seed,
                                         seeds=seeds)  # fmt: skip
     if logger is not None and figure:
         from uwmarl.envs.render import render_episode

@@ -55,6 +55,7 @@ class PPOLearner:
         action_spec = action_spec.to(device)  # its bounds parametrise the actor's distribution
         self.actor = make_actor(obs_dim=obs_dim, action_spec=action_spec, n_agents=n_agents,
                                 share_params=share_actor_params, hidden=hidden, depth=depth)
+        self.policy = self.actor  # the deployed policy is the learned one
         self.critic = make_value(obs_dim=obs_dim, n_agents=n_agents, centralised=centralised,
                                  share_params=False, hidden=hidden, depth=depth)
         self.loss = ClipPPOLoss(self.actor, self.critic, clip_epsilon=clip_epsilon,
@@ -117,8 +118,12 @@ class PPOLearner:
                 "optimisers": {k: o.state_dict() for k, o in self.optimisers.items()},
                 "counters": {"frames": self.frames, "updates": self.updates}}  # fmt: skip
 
-    def load_state_dict(self, state: dict) -> None:
+    def load_policy_state(self, state: dict) -> None:
+        """The networks of a ``state_dict`` (no optimisers): what evaluation needs."""
         self.loss.load_state_dict(state["loss"])
+
+    def load_state_dict(self, state: dict) -> None:
+        self.load_policy_state(state)
         for k, o in self.optimisers.items():
             o.load_state_dict(state["optimisers"][k])
         self.frames = state["counters"]["frames"]
@@ -127,6 +132,9 @@ class PPOLearner:
 
 @register_algorithm("ppo", single_agent=True, off_policy=False, doc="clipped PPO with GAE, one AUV")
 def build_ppo(params, *, obs_dim: int, action_spec, n_agents: int, device="cpu") -> PPOLearner:
+    if params.actor_ema is not None:
+        raise ConfigError(f"algorithm.actor_ema={params.actor_ema} averages an off-policy "
+                          "actor (masac, isac, sac), not ppo's")  # fmt: skip
     return PPOLearner(
         obs_dim=obs_dim, action_spec=action_spec, n_agents=n_agents, device=device,
         centralised=params.centralised_critic, share_actor_params=params.share_actor_params,
