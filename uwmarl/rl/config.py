@@ -99,8 +99,8 @@ class AlgorithmConfig:
         "n_agents": "[1,8]", "hidden": "[1,)", "depth": "[1,)", "lr": "(0,)", "gamma": "[0,1]",
         "tau": "(0,1]", "alpha": "(0,)", "buffer_size": "[1,)", "batch_size": "[1,)",
         "updates_per_frame": "[0,)", "warmup_frames": "[0,)", "grad_clip": "(0,)",
-        "reward_scale": "(0,)", "n_step": "[1,)", "actor_ema": "(0,1]", "clip_epsilon": "(0,)", "gae_lambda": "[0,1]",
-        "ppo_epochs": "[1,)", "entropy_coef": "[0,)", "critic_coef": "[0,)"}  # fmt: skip
+        "reward_scale": "(0,)", "n_step": "[1,)", "actor_ema": "(0,1]", "clip_epsilon": "(0,)",
+        "gae_lambda": "[0,1]", "ppo_epochs": "[1,)", "entropy_coef": "[0,)", "critic_coef": "[0,)"}  # fmt: skip
 
 
 @dataclass
