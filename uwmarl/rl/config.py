@@ -100,7 +100,8 @@ class AlgorithmConfig:
         "tau": "(0,1]", "alpha": "(0,)", "buffer_size": "[1,)", "batch_size": "[1,)",
         "updates_per_frame": "[0,)", "warmup_frames": "[0,)", "grad_clip": "(0,)",
         "reward_scale": "(0,)", "n_step": "[1,)", "actor_ema": "(0,1]", "clip_epsilon": "(0,)",
-        "gae_lambda": "[0,1]", "ppo_epochs": "[1,)", "entropy_coef": "[0,)", "critic_coef": "[0,)"}  # fmt: skip
+        "gae_lambda": "[0,1]", "ppo_epochs": "[1,)", "entropy_coef": "[0,)",
+        "critic_coef": "[0,)"}  # fmt: skip
 
 
 @dataclass
