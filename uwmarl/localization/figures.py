@@ -176,7 +176,7 @@ def summary_markdown(summary: dict) -> str:
     """The summary as one markdown table (mean +- 95 % CI over the seeds, then each seed)."""
     keys = [k for k in SUMMARY_METRICS
             if any(not all(map(math.isnan, g[k])) for g in summary["groups"])]
-    common = set.intersection(*(set(g["settings"].items()) for g in summary["groups"]))
+    common = _common_settings(summary["groups"])
     head = ["settings", "seeds", *(SUMMARY_METRICS[k] for k in keys)]
     lines = ["Every run: " + (", ".join(f"{k}={v}" for k, v in sorted(common)) or "-"), "",
              "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
@@ -213,7 +213,7 @@ def plot_against(summary: dict, out_dir: str | Path) -> list[str]:
 
     groups = summary["groups"]
     keys = sorted({k for g in groups for k in g["settings"]})
-    common = set.intersection(*(set(g["settings"].items()) for g in groups))
+    common = _common_settings(groups)
     panels = ((0, "val/best_accuracy", ":"), (0, "test/accuracy", "-"),
               (0, "refined/accuracy", "--"), (1, "test/err_mean_rmse_m", "-"),
               (1, "refined/err_rmse_m", "--"), (1, "crlb/rmse_m", ":"))  # fmt: skip
@@ -252,6 +252,11 @@ def plot_against(summary: dict, out_dir: str | Path) -> list[str]:
         plt.close(fig)
         written.append(path.name)
     return written
+
+
+def _common_settings(groups: list[dict]) -> set:
+    """The (key, value) settings every group shares."""
+    return set.intersection(*(set(g["settings"].items()) for g in groups))
 
 
 def _setting_key(settings: dict) -> tuple:

@@ -9,6 +9,7 @@ with the weights, so a checkpoint is self-contained.
 
 from __future__ import annotations
 
+import contextlib
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -73,6 +74,16 @@ class SeparableLogits(nn.Module):
             return ab
         a, b = ab[:, : self.nx], ab[:, self.nx :]
         return (b[:, :, None] + a[:, None, :]).flatten(1)
+
+    @contextlib.contextmanager
+    def factored_outputs(self):
+        """Inside: ``forward`` gives the factored logits (for :meth:`loss_and_hits`); the full
+        logits again on leaving, whatever happens inside."""
+        self.factored = True
+        try:
+            yield self
+        finally:
+            self.factored = False
 
     def loss_and_hits(self, ab: torch.Tensor, labels: torch.Tensor):
         """The cross-entropy of the cell softmax from the factored logits ``ab`` (mean over the

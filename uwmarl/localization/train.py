@@ -8,6 +8,7 @@ accuracy improves) atomically with checksums.
 
 from __future__ import annotations
 
+import contextlib
 import math
 import sys
 import time
@@ -57,12 +58,6 @@ def separable_head(model: nn.Module):
     from uwmarl.localization.models import SeparableLogits
 
     return next((m for m in model.modules() if isinstance(m, SeparableLogits)), None)
-
-
-def head_off(head) -> None:
-    """Back to full logits (evaluation, checkpoints, every other caller of the model)."""
-    if head is not None:
-        head.factored = False
 
 
 def fit_epoch(model, opt, sched, objective, x, labels, perm, *, batch_size: int,
@@ -160,15 +155,11 @@ def train(
             x, train_labels = train_data(epoch)
         perm = torch.randperm(n, generator=shuffle)
         lr_now = opt.param_groups[0]["lr"]
-        if factored_loss:
-            head.factored = True
-        try:
+        with head.factored_outputs() if factored_loss else contextlib.nullcontext():
             loss_sum, correct = fit_epoch(model, opt, sched, objective, x.to(device),
                                           train_labels.to(device), perm.to(device),
                                           batch_size=batch_size, progress=progress,
                                           bar_label=f"epoch {epoch}/{epochs}")  # fmt: skip
-        finally:
-            head_off(head)
         train_s = time.perf_counter() - t0
         val_logits = predict_logits(model, val_inputs, batch_size=eval_batch_size, device=device)
         row = {
