@@ -257,3 +257,44 @@ def test_capture_hold_respawns_after_k_steps_in_range():
             d = (out["next", "agents", "info", "pose"][0, :, :2] - pos).norm(dim=-1)
             assert float(d.min()) >= cfg.respawn_min_dist_m
         td = out["next"]
+
+
+def test_sorted_obstacles_nearest_first_and_order_invariant():
+    """``obs_obstacles_sorted``: with obstacles at 3, 4.5 and 6 m (surface) east of AUV 0 listed
+    out of order and one far away (undetected), AUV 0's obstacle entries are the unsorted entries
+    taken in increasing surface distance, the undetected one last (zeros); any order of
+    ``obstacles_m`` gives the same observation, and the (order-free) scripted tracker acts alike."""
+    from uwmarl.envs import HeuristicTracker
+    from uwmarl.envs.config import EnvConfig
+
+    x0, y0 = -18.0, 20.5  # AUV 0's start
+    obstacles = [[x0 + 8.0, y0], [10.0, -15.0], [x0 + 5.0, y0], [x0 + 6.5, y0]]
+
+    def obs_of(obst, sort):
+        cfg = EnvConfig(obstacles_m=obst, obs_near_m=4.0, obs_obstacles_sorted=sort,
+                        target_start_m=[0.0, 0.0])
+        env = AUVTrackingEnv(cfg, num_envs=1)
+        return env, env.reset()["agents", "observation"][0]
+
+    env, plain = obs_of(obstacles, False)
+    _, ranked = obs_of(obstacles, True)
+    sl, k = env.obs_layout["obstacles"], 4
+    entries = plain[0, sl].reshape(k, 4)
+    assert entries[:, 0].tolist() == [1.0, 0.0, 1.0, 1.0]  # the far one is not detected
+    want = entries[[2, 3, 0, 1]]
+    assert torch.allclose(ranked[0, sl].reshape(k, 4), want)
+    gaps = ranked[0, sl].reshape(k, 4)[:3, 3] * env.half
+    assert torch.allclose(gaps, torch.tensor([3.0, 4.5, 6.0]), atol=1e-5)
+    near = env.obs_layout["near"]
+    obst_near = slice(near.start + env.n_agents, near.stop)
+    assert torch.allclose(ranked[0, obst_near], plain[0, obst_near][[2, 3, 0, 1]])
+    outside = torch.ones(plain.shape[-1], dtype=torch.bool)
+    outside[sl], outside[obst_near] = False, False
+    assert torch.equal(ranked[:, outside], plain[:, outside])  # nothing else moves
+    for perm in ([3, 1, 0, 2], [1, 2, 3, 0]):
+        _, other = obs_of([obstacles[i] for i in perm], True)
+        assert torch.allclose(other, ranked)
+    _, other_plain = obs_of([obstacles[i] for i in [3, 1, 0, 2]], False)
+    assert not torch.allclose(other_plain, plain)  # unsorted, the order shows
+    tracker = HeuristicTracker(env)
+    assert torch.allclose(tracker.act(ranked), tracker.act(plain), atol=1e-6)

@@ -277,6 +277,14 @@ class EnvConfig:
     (2 per mate, appended last; positions and velocities come over the same acoustic link). The
     base layout gives team-mates' positions only, so from one observation an AUV cannot tell a
     team-mate closing at 6 m/s (1.2 m per step) from one at rest."""
+    obs_obstacles_sorted: bool = False
+    """Beyond the paper's observation (off by default): the obstacle entries (and the obstacles'
+    part of the near-field block) come nearest first, detected obstacles by surface distance
+    before the undetected ones (whose entries are zeros). Unsorted, entry k is always obstacle k,
+    so with one training layout a network can tie each entry to one place in the site, and with
+    fresh layouts it must learn the same avoidance once per entry; sorted, the first entry is
+    always the most pressing obstacle, whatever the layout, and the observation is invariant to
+    the order in which ``obstacles_m`` lists them."""
     compile: bool = False
     """``torch.compile`` the step's kernels (dynamics, geometry, observation, reward, target
     steering; :mod:`uwmarl.envs.kernels`): faster at large B, results equal to eager ones to float

@@ -10,7 +10,8 @@ things in AUV i's body frame)::
     team-mates: for each j != i (in index order): relative (dx, dy), link flag        (3 (N-1))
                 (positions come via the base station; the flag says SNR_ij >= DT, eq 13)
     obstacles:  for each k: detected flag, relative (dx, dy), surface distance        (4 K)
-                (zeros unless detected by the sonar, eq 6)
+                (zeros unless detected by the sonar, eq 6; with ``obs_obstacles_sorted``
+                entry k is the k-th nearest detected obstacle, undetected ones last)
     near field: only with ``obs_near_m > 0``: clip(1 - gap / obs_near_m, 0, 1) to the target,
                 each team-mate (hull to hull) and each detected obstacle (hull to surface)  (N + K)
     mate motion: only with ``obs_mate_velocity``: for each j != i, v_j - v_i (earth-frame
@@ -74,17 +75,23 @@ def observation(sim: dict, geo: dict, scene: Scene, *, near_m: float, radius_m: 
         link = geo["adj"].gather(-1, mate_idx.expand(b, n, n - 1)) > 0
         parts.append(torch.cat([rel_m, link.unsqueeze(-1).to(own.dtype)], -1).reshape(b, n, -1))
     if k:
-        det = geo["detected"].to(own.dtype)  # (b, N, K)
-        rel_o = to_body(scene.centres - xy.unsqueeze(-2), c, s) * inv_h
+        detected, d_obs = geo["detected"], geo["d_obs"]  # (b, N, K)
+        rel_o = to_body(scene.centres - xy.unsqueeze(-2), c, s) * inv_h  # (b, N, K, 2)
+        if scene.obstacles_sorted:  # nearest detected first (see EnvConfig.obs_obstacles_sorted)
+            key = torch.where(detected, d_obs, torch.full_like(d_obs, float("inf")))
+            order = key.argsort(dim=-1, stable=True)
+            detected, d_obs = detected.gather(-1, order), d_obs.gather(-1, order)
+            rel_o = rel_o.gather(-2, order.unsqueeze(-1).expand(b, n, k, 2))
+        det = detected.to(own.dtype)
         feats = torch.cat([det.unsqueeze(-1), rel_o * det.unsqueeze(-1),
-                           (geo["d_obs"] * inv_h * det).unsqueeze(-1)], -1)  # fmt: skip
+                           (d_obs * inv_h * det).unsqueeze(-1)], -1)  # fmt: skip
         parts.append(feats.reshape(b, n, 4 * k))
     if near_m > 0:  # the near-field block (see EnvConfig.obs_near_m)
         gaps = [rel_est.norm(dim=-1, keepdim=True)]
         if n > 1:
             gaps.append(geo["d_auv"].gather(-1, mate_idx.expand(b, n, n - 1)) - 2 * radius_m)
-        if k:
-            gaps.append(torch.where(geo["detected"], geo["d_obs"] - radius_m, near_m))
+        if k:  # in the obstacle entries' order
+            gaps.append(torch.where(detected, d_obs - radius_m, near_m))
         parts.append((1.0 - torch.cat(gaps, -1) / near_m).clamp(0.0, 1.0))
     if scene.mate_velocity:  # the team-mate motion block (see EnvConfig.obs_mate_velocity)
         vel = to_earth(sim["nu"][..., :2], ce, se)  # (b, N, 2) earth-frame velocities

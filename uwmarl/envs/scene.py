@@ -17,7 +17,7 @@ from uwmarl.envs.config import EnvConfig
 
 #: The env settings that shape the observation, with the value a checkpoint written before the
 #: setting existed was trained with: a trained policy is evaluated, resumed or fused with these.
-OBS_LAYOUT_KEYS = {"obs_near_m": 0.0, "obs_mate_velocity": False}
+OBS_LAYOUT_KEYS = {"obs_near_m": 0.0, "obs_mate_velocity": False, "obs_obstacles_sorted": False}
 
 
 def observation_layout(n_agents: int, n_obstacles: int, *, near: bool = False,
@@ -73,6 +73,7 @@ class Scene:
     mate_idx: Tensor          # (N, N-1) long: the team-mates of each AUV in index order
     obs_layout: dict
     mate_velocity: bool       # the team-mate motion block is observed (EnvConfig.obs_mate_velocity)
+    obstacles_sorted: bool    # obstacle entries nearest first (EnvConfig.obs_obstacles_sorted)
     obs_dim: int
     state_dim: int
     static_state: Tensor      # (3 K,) normalised obstacle centres and radii for the global state
@@ -118,6 +119,7 @@ class Scene:
             auv_starts=t(cfg.auv_starts_m[:n]).reshape(-1, 2), target_start=t(cfg.target_start_m),
             eye=eye, mate_idx=mate_idx, obs_layout=layout,
             mate_velocity="mate_velocity" in layout,
+            obstacles_sorted=cfg.obs_obstacles_sorted and k > 1,
             obs_dim=max(sl.stop for sl in layout.values()), state_dim=7 * n + 6 + 3 * k,
             static_state=_static_state(centres, radii, site_centre, half),
         )  # fmt: skip
