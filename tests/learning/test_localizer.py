@@ -46,3 +46,30 @@ def test_dipole_refinement_localizes_a_source_of_unknown_heading_and_moment(make
     assert m["refined_dipole/heading_err_deg_median"] < 5.0
     assert m["refined_dipole/moment_rel_err_median"] < 0.05
     assert replace(EvalOptions(), refine_dipole=True).refine_dipole_iters >= 8
+
+
+def test_refinement_with_the_seabed_unknown(make_plan, tmp_path):
+    """Data over seabeds of 0.5-2 S/m (heading and moment unknown too): the refinement that
+    estimates the seabed conductivity (5 nodes over 0.4-2.5 S/m) finds it to a few percent and
+    lands closer to the targets than the one that assumes the nominal 1 S/m."""
+    from dataclasses import replace
+
+    from tests.helpers import SMALL_LOCALIZERS
+    from uwmarl.localization.experiment import EvalOptions, eval_run, train_run
+    from uwmarl.localization.models import model_kwargs
+
+    torch.set_num_threads(1)
+    plan = make_plan(None, heading_range_rad=(-3.14159, 3.14159), moment_range_am=(0.3, 3.0),
+                     seabed_conductivity_range_s_per_m=(0.5, 2.0))  # fmt: skip
+    cfg = SMALL_LOCALIZERS["cnn"]
+    opts = EvalOptions(eval_batch_size=512, n_inversion=0, n_crlb=0, n_refine=60,
+                       refine_dipole=True)  # fmt: skip
+    m = train_run(plan, name="cnn", model_kwargs=model_kwargs("cnn", cfg), epochs=12,
+                  batch_size=64, lr=3e-3, adam_eps=1e-8, lr_schedule="cosine", weight_decay=0.0,
+                  evaluation=replace(opts, refine_seabed_nodes=5), seed=0, out_dir=tmp_path,
+                  progress=False)  # fmt: skip
+    nominal = eval_run(plan, checkpoint=str(tmp_path / "checkpoints" / "best.pt"), name="cnn",
+                       evaluation=opts, progress=False)  # the same network and test split
+    assert m["refined_dipole/seabed_log_err_median"] < 0.05
+    assert m["refined_dipole/err_median_m"] < 0.5 * nominal["refined_dipole/err_median_m"]
+    assert m["refined_dipole/accuracy"] >= nominal["refined_dipole/accuracy"]

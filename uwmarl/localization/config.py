@@ -10,6 +10,8 @@ here too, so a sweep over ``localizer`` swaps the whole recipe. Registered at im
 
 from __future__ import annotations
 
+import math
+
 from dataclasses import dataclass, field
 from typing import ClassVar
 
@@ -100,6 +102,15 @@ class LocalizerConfig:
     """Dipole refinement: also search the source depth over these values in m (one field table
     each; the depth of least misfit wins per sample, ``refined_dipole/source_depth_err_m``);
     ``None``: the nominal ``physics.source_depth_m`` is assumed known."""
+    refine_seabed_nodes: int = 0
+    """Dipole refinement: ``M >= 3`` also estimates the seabed conductivity
+    (:func:`uwmarl.localization.inversion.refine_earth`): field tables at M log-spaced values over
+    ``refine_seabed_range_s_per_m``, a profile over them, then Levenberg-Marquardt over the
+    position and ln conductivity between the three nodes around the best
+    (``refined_dipole/seabed_log_err_median``); ``0``: the nominal seabed is assumed known."""
+    refine_seabed_range_s_per_m: list[float] = field(default_factory=lambda: [0.4, 2.5])
+    """``refine_seabed_nodes``: the prior range of the seabed conductivity in S/m (the nodes'
+    first and last values)."""
     num_threads: int = 0
     """CPU threads for torch (0 = torch's default). 1 is fastest when other jobs share the cores:
     intra-op threads that wait on each other for a busy core slow training down many times."""
@@ -119,7 +130,7 @@ class LocalizerConfig:
         "adam_eps": "(0,)", "weight_decay": "[0,)", "eval_batch_size": "[1,)",
         "n_inversion": "[0,)", "n_crlb": "[0,)", "n_refine": "[0,)", "refine_iters": "[1,)",
         "refine_cells": "[1,)", "refine_grid": "[0,)", "refine_dipole_iters": "[1,)",
-        "refine_gate": "[0,)", "refine_retry_iters": "[1,)",
+        "refine_gate": "[0,)", "refine_retry_iters": "[1,)", "refine_seabed_nodes": "[0,)",
         "num_threads": "[0,)"}  # fmt: skip
 
 
@@ -130,6 +141,16 @@ def validate_localizer(loc: LocalizerConfig) -> None:
     """The checks of a ``localizer`` node beyond its ranges (one-line ConfigErrors)."""
     from uwmarl.utils.errors import ConfigError
 
+    if loc.refine_seabed_nodes:
+        if loc.refine_seabed_nodes < 3:
+            raise ConfigError(f"localizer.refine_seabed_nodes={loc.refine_seabed_nodes}: use 0 "
+                              "(seabed known) or at least 3 nodes")  # fmt: skip
+        if not loc.refine_dipole:
+            raise ConfigError("localizer.refine_seabed_nodes needs localizer.refine_dipole=true")
+        lo_hi = loc.refine_seabed_range_s_per_m
+        if len(lo_hi) != 2 or not 0 < lo_hi[0] < lo_hi[1] or not math.isfinite(lo_hi[1]):
+            raise ConfigError(f"localizer.refine_seabed_range_s_per_m={list(lo_hi)} must be "
+                              "[low, high] S/m with 0 < low < high")  # fmt: skip
     if loc.factored_loss and loc.head != "separable":
         raise ConfigError(f"localizer.factored_loss=true needs localizer.head=separable, not "
                           f"{loc.head}")  # fmt: skip

@@ -136,6 +136,8 @@ class EvalOptions:
     refine_dipole: bool = LocalizerConfig.refine_dipole
     refine_dipole_iters: int = LocalizerConfig.refine_dipole_iters
     refine_source_depths: tuple[float, ...] | None = None
+    refine_seabed_nodes: int = LocalizerConfig.refine_seabed_nodes
+    refine_seabed_range_s_per_m: tuple[float, float] = (0.4, 2.5)
 
     def check(self, plan: DataPlan) -> None:
         """One-line errors for options that do not fit ``plan``'s site (before any work)."""
@@ -151,6 +153,8 @@ class EvalOptions:
         opts = {f.name: getattr(loc, f.name) for f in fields(cls)}
         depths = opts["refine_source_depths"]
         opts["refine_source_depths"] = None if depths is None else tuple(float(v) for v in depths)
+        opts["refine_seabed_range_s_per_m"] = tuple(float(v) for v in
+                                                    opts["refine_seabed_range_s_per_m"])
         return cls(**opts)
 
 
@@ -455,9 +459,11 @@ def _refined_dipole(table, test, idx: slice, d, w, starts, plan: DataPlan, e: Ev
     bound (``crlb_dipole/...``) and the heading and moment errors."""
     from uwmarl.localization.inversion import (
         DipoleBasis,
+        EarthLine,
         crlb_rmse_dipole,
         crlb_rmse_earth,
         refine_dipole,
+        refine_earth,
     )
 
     basis = DipoleBasis(table)
@@ -469,15 +475,30 @@ def _refined_dipole(table, test, idx: slice, d, w, starts, plan: DataPlan, e: Ev
     depths = e.refine_source_depths or (plan.spec.source_depth_m,)
     scan = (e.refine_grid, float(plan.spec.cell_m), 2) if e.refine_grid else None
     t0 = time.perf_counter()
-    fits = [refine_dipole(basis if z == plan.spec.source_depth_m
-                          else DipoleBasis(nominal_table(plan, z)), d, w, starts,
-                          site_m=plan.spec.site_m, iters=e.refine_dipole_iters, local_grid=scan)
-            for z in depths]  # a profile over the source depth  # fmt: skip
-    pick = torch.stack([f[3] for f in fits]).argmin(0)  # the least misfit wins per sample
+    if e.refine_seabed_nodes:  # the seabed conductivity estimated too, at every source depth
+        lo, hi = (math.log(v) for v in e.refine_seabed_range_s_per_m)
+        nodes = torch.linspace(lo, hi, e.refine_seabed_nodes, dtype=torch.float64)
+        fits = [refine_earth(EarthLine(lambda s, z=z: earth_table(
+                    plan, {"source_depth_m": z, "log_seabed_s_per_m": s}), nodes), d, w, starts,
+                    site_m=plan.spec.site_m, iters=e.refine_dipole_iters, local_grid=scan)
+                for z in depths]  # fmt: skip
+    else:
+        fits = [refine_dipole(basis if z == plan.spec.source_depth_m
+                              else DipoleBasis(nominal_table(plan, z)), d, w, starts,
+                              site_m=plan.spec.site_m, iters=e.refine_dipole_iters,
+                              local_grid=scan)
+                for z in depths]  # a profile over the source depth  # fmt: skip
+    pick = torch.stack([f[-1] for f in fits]).argmin(0)  # the least misfit wins per sample
     ar = torch.arange(pick.numel())
     xy, m, h = (torch.stack([f[j] for f in fits])[pick, ar] for j in range(3))
     z_hat = torch.tensor(depths, dtype=torch.float64)[pick]
     out = located("refined_dipole", xy, idx, time.perf_counter() - t0, bound_of=bound)
+    if e.refine_seabed_nodes:
+        s_hat = torch.stack([f[3] for f in fits])[pick, ar]
+        models = plan.spec.earth_models(plan.seed, "test")
+        true_s = torch.tensor([math.log(mdl[1][2]) for mdl in models],
+                              dtype=torch.float64)[test["earth"][idx]]  # fmt: skip
+        out["refined_dipole/seabed_log_err_median"] = float((s_hat - true_s).abs().median())
     dh = torch.remainder(h - test["heading"][idx] + math.pi, 2 * math.pi) - math.pi
     out["refined_dipole/heading_err_deg_median"] = float(dh.abs().median()) * 180 / math.pi
     rel = (m / test["moment"][idx] - 1).abs()

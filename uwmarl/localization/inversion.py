@@ -257,6 +257,32 @@ def _basis_and_jacobian(basis: BasisForward, xy: torch.Tensor):
     return a.transpose(-1, -2), jac.permute(*range(jac.ndim - 3), -2, -3, -1)
 
 
+def _varpro(a: torch.Tensor, da: torch.Tensor, dw: torch.Tensor, ww: torch.Tensor):
+    """Residual and Jacobian of eq 15 with the moment vector eliminated (variable projection,
+    Kaufman's Jacobian): ``a`` ``(..., D, 2)`` the unit-dipole data, ``da`` ``(..., D, 2, P)``
+    their derivatives in the P nonlinear parameters. Returns ``r (..., D)``, ``dr (..., D, P)``."""
+    q = best_dipole(a, dw, ww)
+    r = ww * (dw - (a @ q.unsqueeze(-1)).squeeze(-1))
+    m = ww[..., None] * (da * q[..., None, :, None]).sum(-2)  # W dA/dtheta q  (..., D, P)
+    bw = ww[..., None] * a  # W A
+    proj = bw @ torch.linalg.solve(bw.transpose(-1, -2) @ bw + 1e-300 * torch.eye(
+        2, dtype=a.dtype), bw.transpose(-1, -2) @ m)
+    return r, -(m - proj)
+
+
+def _projected_misfit(a: torch.Tensor, dw: torch.Tensor, ww: torch.Tensor) -> torch.Tensor:
+    """Eq 15 misfit at the moment vector of least misfit, for unit-dipole data ``a``."""
+    q = best_dipole(a, dw, ww)
+    return (ww * (dw - (a @ q.unsqueeze(-1)).squeeze(-1))).square().sum(-1)
+
+
+def _moment_heading(a: torch.Tensor, d_obs: torch.Tensor, w: torch.Tensor):
+    """Moment (B,) and heading (B,) of least misfit for unit-dipole data ``a`` ``(B, D, 2)``."""
+    with torch.no_grad():
+        q = best_dipole(a, d_obs, w)
+    return q.norm(dim=-1), torch.atan2(q[:, 1], q[:, 0])
+
+
 def refine_dipole(basis: BasisForward, d_obs: torch.Tensor, w: torch.Tensor, xy0: torch.Tensor,
                   *, site_m: tuple[float, float, float, float], iters: int = 8,
                   local_grid: tuple[int, float, int] | None = None):
@@ -272,13 +298,8 @@ def refine_dipole(basis: BasisForward, d_obs: torch.Tensor, w: torch.Tensor, xy0
     hi = torch.tensor([x1, y1], dtype=torch.float64)
     dw, ww = d_obs[:, None], w[:, None]
 
-    def solve(xy):  # A (B, k, D, 2) and the moment vector of least misfit at xy
-        a = data_vector(basis(xy)).transpose(-1, -2)
-        return a, best_dipole(a, dw, ww)
-
     def phi(xy):
-        a, q = solve(xy)
-        return (ww * (dw - (a @ q.unsqueeze(-1)).squeeze(-1))).square().sum(-1)
+        return _projected_misfit(data_vector(basis(xy)).transpose(-1, -2), dw, ww)
 
     start = xy0.to(torch.float64)
     start = start if start.ndim == 3 else start[:, None]
@@ -289,25 +310,108 @@ def refine_dipole(basis: BasisForward, d_obs: torch.Tensor, w: torch.Tensor, xy0
         start = torch.cat([start, cand.gather(1, best[..., None].expand(-1, -1, 2))], 1)
     start = torch.maximum(torch.minimum(start, hi), lo)
 
-    def residuals(xy):  # variable projection (Kaufman's Jacobian): q eliminated at every xy
-        a, da = _basis_and_jacobian(basis, xy)  # (B,k,D,2), (B,k,D,2,2)
-        q = best_dipole(a, dw, ww)
-        r = ww * (dw - (a @ q.unsqueeze(-1)).squeeze(-1))
-        m = ww[..., None] * (da * q[..., None, :, None]).sum(-2)  # W dA/dxy q  (B, k, D, 2)
-        bw = ww[..., None] * a  # W A
-        proj = bw @ torch.linalg.solve(bw.transpose(-1, -2) @ bw + 1e-300 * torch.eye(
-            2, dtype=a.dtype), bw.transpose(-1, -2) @ m)
-        return r, -(m - proj)
+    def residuals(xy):
+        return _varpro(*_basis_and_jacobian(basis, xy), dw, ww)
 
     xy, cur = damped_gauss_newton(start, phi, residuals, iters=iters,
                                   project=lambda p: torch.maximum(torch.minimum(p, hi), lo))
     pick = cur.argmin(dim=-1)
     ar = torch.arange(xy.shape[0])
     xy, cur = xy[ar, pick], cur[ar, pick]
-    with torch.no_grad():
-        _, q = solve(xy[:, None])
-    q = q[:, 0]
-    return xy, q.norm(dim=-1), torch.atan2(q[:, 1], q[:, 0]), cur
+    m, h = _moment_heading(data_vector(basis(xy)).transpose(-1, -2), d_obs, w)
+    return xy, m, h, cur
+
+
+class EarthLine:
+    """Unit-dipole bases (:class:`DipoleBasis`) of one earth parameter ``s`` on uniform nodes
+    ``s_0 < ... < s_{M-1}`` (M >= 3; e.g. s = ln seabed conductivity), everything else of the
+    earth fixed; between nodes the data are the quadratic Lagrange interpolation of the three
+    nodes around a centre node ``c`` (1 <= c <= M - 2), valid on ``[s_{c-1}, s_{c+1}]``."""
+
+    def __init__(self, make_table: Callable[[float], object], nodes) -> None:
+        self.nodes = torch.as_tensor(nodes, dtype=torch.float64)
+        if self.nodes.numel() < 3:
+            raise ValueError("an earth line needs at least 3 nodes")
+        self.step = float(self.nodes[1] - self.nodes[0])
+        if not torch.allclose(self.nodes.diff(), torch.full_like(self.nodes[1:], self.step)):
+            raise ValueError("the nodes of an earth line must be uniform")
+        self.bases = [DipoleBasis(make_table(float(v))) for v in self.nodes]
+
+    def lagrange(self, s: torch.Tensor, c: int) -> tuple[torch.Tensor, torch.Tensor]:
+        """Weights ``(..., 3)`` of nodes c - 1, c, c + 1 at ``s`` and their derivatives in s."""
+        u = (s - self.nodes[c]) / self.step
+        weights = torch.stack([u * (u - 1) / 2, 1 - u * u, u * (u + 1) / 2], -1)
+        slopes = torch.stack([u - 0.5, -2 * u, u + 0.5], -1) / self.step
+        return weights, slopes
+
+    def basis_and_jacobian(self, theta: torch.Tensor, c: int):
+        """``theta`` ``(..., 3)`` = (x, y, s) -> unit-dipole data ``(..., D, 2)`` and their
+        derivatives in (x, y, s) ``(..., D, 2, 3)``."""
+        xy, s = theta[..., :2], theta[..., 2]
+        lw, dl = self.lagrange(s, c)
+        a = da = 0.0
+        for i in range(3):
+            ai, dai = _basis_and_jacobian(self.bases[c - 1 + i], xy)
+            a = a + lw[..., i, None, None] * ai
+            da_s = dl[..., i, None, None, None] * ai.unsqueeze(-1)
+            da = da + torch.cat([lw[..., i, None, None, None] * dai, da_s], -1)
+        return a, da
+
+
+def refine_earth(line: EarthLine, d_obs: torch.Tensor, w: torch.Tensor, xy0: torch.Tensor, *,
+                 site_m: tuple[float, float, float, float], iters: int = 20,
+                 profile_iters: int = 8, local_grid: tuple[int, float, int] | None = None):
+    """:func:`refine_dipole` with one earth parameter ``s`` unknown too (``line``'s, e.g. the
+    seabed conductivity): a profile (the dipole refinement from ``xy0`` at every node of
+    ``line``, ``profile_iters`` steps; least misfit wins), then Levenberg-Marquardt over
+    (x, y, s) from the best node, the moment vector eliminated as before and the data
+    interpolated between the three nodes around it (the parabola through their misfits gives
+    the start of s). The polish is kept only where it lowers the misfit. Returns ``(xy (B, 2),
+    moment (B,), heading (B,), s (B,), misfit (B,))``."""
+    x0, x1, y0, y1 = site_m
+    fits = [refine_dipole(b, d_obs, w, xy0, site_m=site_m, iters=profile_iters,
+                          local_grid=local_grid) for b in line.bases]  # fmt: skip
+    phis = torch.stack([f[3] for f in fits])  # (M, B)
+    j = phis.argmin(0)
+    ar = torch.arange(j.numel())
+    xy = torch.stack([f[0] for f in fits])[j, ar]
+    cur = phis[j, ar]
+    s = line.nodes[j].clone()
+    m_nodes = line.nodes.numel()
+    centre = j.clamp(1, m_nodes - 2)
+    dw_all, ww_all = d_obs[:, None], w[:, None]
+    for c in centre.unique().tolist():
+        idx = (centre == c).nonzero().squeeze(-1)
+        pm, p0, pp = phis[c - 1, idx], phis[c, idx], phis[c + 1, idx]
+        curv = pm - 2 * p0 + pp
+        t = torch.where(curv > 0, (pm - pp) / (2 * curv.clamp_min(1e-300)), j[idx] - c)
+        s_lo, s_hi = float(line.nodes[c - 1]), float(line.nodes[c + 1])
+        s0 = (line.nodes[c] + t.clamp(-1.0, 1.0) * line.step).clamp(s_lo, s_hi)
+        theta0 = torch.cat([xy[idx], s0[:, None]], -1)[:, None]  # (b, 1, 3)
+        lo = torch.tensor([x0, y0, s_lo], dtype=torch.float64)
+        hi = torch.tensor([x1, y1, s_hi], dtype=torch.float64)
+        dw, ww = dw_all[idx], ww_all[idx]
+
+        def phi(th, c=c, dw=dw, ww=ww):
+            return _projected_misfit(line.basis_and_jacobian(th, c)[0], dw, ww)
+
+        def residuals(th, c=c, dw=dw, ww=ww):
+            return _varpro(*line.basis_and_jacobian(th, c), dw, ww)
+
+        theta, phi_c = damped_gauss_newton(
+            theta0, phi, residuals, iters=iters,
+            project=lambda p, lo=lo, hi=hi: torch.maximum(torch.minimum(p, hi), lo))
+        better = phi_c[:, 0] < cur[idx]
+        xy[idx] = torch.where(better[:, None], theta[:, 0, :2], xy[idx])
+        s[idx] = torch.where(better, theta[:, 0, 2], s[idx])
+        cur[idx] = torch.where(better, phi_c[:, 0], cur[idx])
+    a = torch.empty(j.numel(), d_obs.shape[-1], 2, dtype=torch.float64)
+    for c in centre.unique().tolist():
+        idx = (centre == c).nonzero().squeeze(-1)
+        theta = torch.cat([xy[idx], s[idx, None]], -1)
+        a[idx] = line.basis_and_jacobian(theta, c)[0]
+    m, h = _moment_heading(a, d_obs, w)
+    return xy, m, h, s, cur
 
 
 def crlb_rmse_dipole(basis: BasisForward, xy: torch.Tensor, moment: torch.Tensor,
