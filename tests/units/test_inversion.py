@@ -271,6 +271,8 @@ def test_earth_bound_is_above_the_dipole_bound_and_step_independent(make_plan):
 
 
 def _seabed_table(spec, log_sigma):
+    if isinstance(log_sigma, dict):
+        log_sigma = log_sigma["s"]
     cond = (*spec.conductivity_s_per_m[:2], math.exp(log_sigma))
     return FieldTable(spec.sensors(), source_depth=spec.source_depth_m, freq=spec.freq_hz,
                       depth=spec.depth_m, conductivity=cond)
@@ -279,21 +281,24 @@ def _seabed_table(spec, log_sigma):
 def test_earth_line_interpolates_its_nodes_and_its_jacobian_matches_differences(make_spec):
     """At a node the interpolated data are that node's; between nodes the (x, y, s) Jacobian of
     the interpolated unit-dipole data equals central differences (rtol 1e-5)."""
-    from uwmarl.localization.inversion import EarthLine, _basis_and_jacobian
+    from uwmarl.localization.inversion import EarthGrid, _basis_and_jacobian
 
     spec = make_spec()
-    line = EarthLine(lambda s: _seabed_table(spec, s), torch.linspace(-0.7, 0.7, 5, dtype=torch.float64))
+    line = EarthGrid(lambda s: _seabed_table(spec, s),
+                     {"s": torch.linspace(-0.7, 0.7, 5, dtype=torch.float64)})
     xy = torch.tensor([[30.0, -70.0], [-150.0, 120.0]], dtype=torch.float64)
-    at_node = torch.cat([xy, torch.full((2, 1), float(line.nodes[3]), dtype=torch.float64)], -1)
-    a, _ = line.basis_and_jacobian(at_node, 2)
-    torch.testing.assert_close(a, _basis_and_jacobian(line.bases[3], xy)[0], rtol=1e-12, atol=0)
+    at_node = torch.cat([xy, torch.full((2, 1), float(line.nodes[0][3]), dtype=torch.float64)],
+                        -1)  # fmt: skip
+    a, _ = line.basis_and_jacobian(at_node, (2,))
+    torch.testing.assert_close(a, _basis_and_jacobian(line.bases[(3,)], xy)[0], rtol=1e-12,
+                               atol=0)  # fmt: skip
     theta = torch.cat([xy, torch.tensor([[0.13], [-0.21]], dtype=torch.float64)], -1)
-    _, da = line.basis_and_jacobian(theta, 2)
+    _, da = line.basis_and_jacobian(theta, (2,))
     for k, h in enumerate((1e-3, 1e-3, 1e-5)):
         e = torch.zeros(3, dtype=torch.float64)
         e[k] = h
-        fd = (line.basis_and_jacobian(theta + e, 2)[0]
-              - line.basis_and_jacobian(theta - e, 2)[0]) / (2 * h)  # fmt: skip
+        fd = (line.basis_and_jacobian(theta + e, (2,))[0]
+              - line.basis_and_jacobian(theta - e, (2,))[0]) / (2 * h)  # fmt: skip
         torch.testing.assert_close(da[..., k], fd, rtol=1e-5, atol=1e-9 * fd.abs().max())
 
 
@@ -302,7 +307,7 @@ def test_earth_refinement_recovers_the_seabed_conductivity(make_spec):
     lies between the nodes (0.5-2 S/m, 7 nodes): the profile + polish finds the conductivity to
     0.3 % and the positions to 5 cm (the rest is the interpolation's error), where the dipole
     refinement that assumes the nominal 1 S/m is metres off."""
-    from uwmarl.localization.inversion import DipoleBasis, EarthLine, refine_dipole, refine_earth
+    from uwmarl.localization.inversion import DipoleBasis, EarthGrid, refine_dipole, refine_earth
 
     spec = make_spec()
     s_true = math.log(1.37)
@@ -314,12 +319,49 @@ def test_earth_refinement_recovers_the_seabed_conductivity(make_spec):
     d = data_vector(truth(true, moment=moment, heading=heading))
     w = weights(d, rel_err=0.1, floor_v_per_m=0.0)
     start = true + (torch.rand(8, 2, generator=g, dtype=torch.float64) - 0.5) * 30
-    line = EarthLine(lambda s: _seabed_table(spec, s),
-                     torch.linspace(math.log(0.5), math.log(2.0), 7, dtype=torch.float64))  # fmt: skip
+    line = EarthGrid(lambda s: _seabed_table(spec, s),
+                     {"s": torch.linspace(math.log(0.5), math.log(2.0), 7, dtype=torch.float64)})
     xy, m, h, s, phi = refine_earth(line, d, w, start, site_m=spec.site_m, iters=20)
-    assert (s - s_true).abs().max() < 3e-3
+    assert (s[:, 0] - s_true).abs().max() < 3e-3
     assert (xy - true).norm(dim=-1).max() < 0.05
     torch.testing.assert_close(m, moment, rtol=1e-3, atol=0)
     nominal, *_ = refine_dipole(DipoleBasis(_table(spec)), d, w, start, site_m=spec.site_m,
                                 iters=20)  # fmt: skip
     assert (nominal - true).norm(dim=-1).max() > 2.0
+
+
+def _earth_table(spec, e):
+    cond = (*spec.conductivity_s_per_m[:2], math.exp(e["s"]))
+    return FieldTable(spec.sensors(), source_depth=e["z"], freq=spec.freq_hz,
+                      depth=spec.depth_m, conductivity=cond)
+
+
+def test_earth_grid_in_two_parameters(make_spec):
+    """Seabed conductivity and source depth unknown (1.37 S/m, 8.3 m: between the nodes of a
+    5 x 4 grid): the 2-D Jacobian matches central differences, and the refinement finds both
+    parameters and the positions from noise-free data."""
+    from uwmarl.localization.inversion import EarthGrid, refine_earth
+
+    spec = make_spec()
+    grid = EarthGrid(lambda e: _earth_table(spec, e), {
+        "s": torch.linspace(math.log(0.5), math.log(2.0), 5, dtype=torch.float64),
+        "z": torch.linspace(3.0, 15.0, 4, dtype=torch.float64)})  # fmt: skip
+    theta = torch.tensor([[30.0, -70.0, 0.21, 8.0]], dtype=torch.float64)
+    _, da = grid.basis_and_jacobian(theta, (2, 1))
+    for k, h in enumerate((1e-3, 1e-3, 1e-5, 1e-4)):
+        e = torch.zeros(4, dtype=torch.float64)
+        e[k] = h
+        fd = (grid.basis_and_jacobian(theta + e, (2, 1))[0]
+              - grid.basis_and_jacobian(theta - e, (2, 1))[0]) / (2 * h)  # fmt: skip
+        torch.testing.assert_close(da[..., k], fd, rtol=1e-5, atol=1e-9 * fd.abs().max())
+    truth = _earth_table(spec, {"s": math.log(1.37), "z": 8.3})
+    g = torch.Generator().manual_seed(12)
+    true = (torch.rand(6, 2, generator=g, dtype=torch.float64) - 0.5) * 360
+    moment = torch.exp(torch.empty(6, dtype=torch.float64).uniform_(-1.2, 1.1, generator=g))
+    heading = (torch.rand(6, generator=g, dtype=torch.float64) - 0.5) * 2 * torch.pi
+    d = data_vector(truth(true, moment=moment, heading=heading))
+    start = true + (torch.rand(6, 2, generator=g, dtype=torch.float64) - 0.5) * 30
+    xy, m, h, s, phi = refine_earth(grid, d, weights(d, rel_err=0.1, floor_v_per_m=0.0), start,
+                                    site_m=spec.site_m, iters=20)  # fmt: skip
+    assert (s[:, 0] - math.log(1.37)).abs().max() < 3e-3 and (s[:, 1] - 8.3).abs().max() < 0.1
+    assert (xy - true).norm(dim=-1).max() < 0.03

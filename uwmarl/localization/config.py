@@ -103,14 +103,25 @@ class LocalizerConfig:
     each; the depth of least misfit wins per sample, ``refined_dipole/source_depth_err_m``);
     ``None``: the nominal ``physics.source_depth_m`` is assumed known."""
     refine_seabed_nodes: int = 0
-    """Dipole refinement: ``M >= 3`` also estimates the seabed conductivity
-    (:func:`uwmarl.localization.inversion.refine_earth`): field tables at M log-spaced values over
-    ``refine_seabed_range_s_per_m``, a profile over them, then Levenberg-Marquardt over the
-    position and ln conductivity between the three nodes around the best
-    (``refined_dipole/seabed_log_err_median``); ``0``: the nominal seabed is assumed known."""
+    """Dipole refinement with the earth unknown too (:func:`uwmarl.localization.inversion.
+    refine_earth`): ``M >= 3`` estimates the seabed conductivity from field tables at M
+    log-spaced values over ``refine_seabed_range_s_per_m`` (a profile over the grid of every
+    estimated parameter's nodes, then Levenberg-Marquardt over the position and the parameters,
+    interpolated between the nodes around the best; ``refined_dipole/seabed_log_err_median``);
+    ``0``: the nominal seabed is assumed known."""
     refine_seabed_range_s_per_m: list[float] = field(default_factory=lambda: [0.4, 2.5])
-    """``refine_seabed_nodes``: the prior range of the seabed conductivity in S/m (the nodes'
-    first and last values)."""
+    """``refine_seabed_nodes``: the prior range of the seabed conductivity in S/m."""
+    refine_water_depth_nodes: int = 0
+    """As ``refine_seabed_nodes``, for the water depth (uniform nodes over
+    ``refine_water_depth_range_m``; the seafloor sensors move with it;
+    ``refined_dipole/water_depth_err_m_median``)."""
+    refine_water_depth_range_m: list[float] = field(default_factory=lambda: [44.0, 56.0])
+    """``refine_water_depth_nodes``: the prior range of the water depth in m."""
+    refine_source_depth_nodes: int = 0
+    """As ``refine_seabed_nodes``, for the source depth (uniform nodes over
+    ``refine_source_depth_range_m``; not with ``refine_source_depths``)."""
+    refine_source_depth_range_m: list[float] = field(default_factory=lambda: [2.0, 32.0])
+    """``refine_source_depth_nodes``: the prior range of the source depth in m."""
     num_threads: int = 0
     """CPU threads for torch (0 = torch's default). 1 is fastest when other jobs share the cores:
     intra-op threads that wait on each other for a busy core slow training down many times."""
@@ -131,26 +142,41 @@ class LocalizerConfig:
         "n_inversion": "[0,)", "n_crlb": "[0,)", "n_refine": "[0,)", "refine_iters": "[1,)",
         "refine_cells": "[1,)", "refine_grid": "[0,)", "refine_dipole_iters": "[1,)",
         "refine_gate": "[0,)", "refine_retry_iters": "[1,)", "refine_seabed_nodes": "[0,)",
+        "refine_water_depth_nodes": "[0,)", "refine_source_depth_nodes": "[0,)",
         "num_threads": "[0,)"}  # fmt: skip
 
 
 register("localizer", LocalizerConfig)
 
 
+def earth_axes(loc) -> dict[str, tuple[int, list[float]]]:
+    """``{seabed | water_depth | source_depth: (nodes, [low, high])}`` of a localizer config."""
+    return {"seabed": (loc.refine_seabed_nodes, list(loc.refine_seabed_range_s_per_m)),
+            "water_depth": (loc.refine_water_depth_nodes, list(loc.refine_water_depth_range_m)),
+            "source_depth": (loc.refine_source_depth_nodes,
+                             list(loc.refine_source_depth_range_m))}  # fmt: skip
+
+
 def validate_localizer(loc: LocalizerConfig) -> None:
     """The checks of a ``localizer`` node beyond its ranges (one-line ConfigErrors)."""
     from uwmarl.utils.errors import ConfigError
 
-    if loc.refine_seabed_nodes:
-        if loc.refine_seabed_nodes < 3:
-            raise ConfigError(f"localizer.refine_seabed_nodes={loc.refine_seabed_nodes}: use 0 "
-                              "(seabed known) or at least 3 nodes")  # fmt: skip
+    for key, (nodes, lo_hi) in earth_axes(loc).items():
+        if nodes == 0:
+            continue
+        if nodes < 3:
+            raise ConfigError(f"localizer.refine_{key}_nodes={nodes}: use 0 (known) or at "
+                              "least 3 nodes")  # fmt: skip
         if not loc.refine_dipole:
-            raise ConfigError("localizer.refine_seabed_nodes needs localizer.refine_dipole=true")
-        lo_hi = loc.refine_seabed_range_s_per_m
-        if len(lo_hi) != 2 or not 0 < lo_hi[0] < lo_hi[1] or not math.isfinite(lo_hi[1]):
-            raise ConfigError(f"localizer.refine_seabed_range_s_per_m={list(lo_hi)} must be "
-                              "[low, high] S/m with 0 < low < high")  # fmt: skip
+            raise ConfigError(f"localizer.refine_{key}_nodes needs localizer.refine_dipole=true")
+        if (len(lo_hi) != 2 or not all(math.isfinite(v) for v in lo_hi)
+                or not 0 < lo_hi[0] < lo_hi[1]):  # fmt: skip
+            unit = "S/m" if key == "seabed" else "m"
+            raise ConfigError(f"localizer.refine_{key}_range_{'s_per_m' if key == 'seabed' else 'm'}"
+                              f"={list(lo_hi)} must be [low, high] {unit} with 0 < low < high")
+    if loc.refine_source_depth_nodes and loc.refine_source_depths:
+        raise ConfigError("localizer.refine_source_depth_nodes and localizer.refine_source_depths "
+                          "both search the source depth: set one")  # fmt: skip
     if loc.factored_loss and loc.head != "separable":
         raise ConfigError(f"localizer.factored_loss=true needs localizer.head=separable, not "
                           f"{loc.head}")  # fmt: skip

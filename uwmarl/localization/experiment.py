@@ -138,6 +138,27 @@ class EvalOptions:
     refine_source_depths: tuple[float, ...] | None = None
     refine_seabed_nodes: int = LocalizerConfig.refine_seabed_nodes
     refine_seabed_range_s_per_m: tuple[float, float] = (0.4, 2.5)
+    refine_water_depth_nodes: int = LocalizerConfig.refine_water_depth_nodes
+    refine_water_depth_range_m: tuple[float, float] = (44.0, 56.0)
+    refine_source_depth_nodes: int = LocalizerConfig.refine_source_depth_nodes
+    refine_source_depth_range_m: tuple[float, float] = (2.0, 32.0)
+
+    def earth_axes(self) -> dict[str, torch.Tensor]:
+        """The estimated earth parameters (:data:`EARTH_STEPS` names) and their nodes."""
+        axes = {}
+        if self.refine_seabed_nodes:
+            lo, hi = (math.log(v) for v in self.refine_seabed_range_s_per_m)
+            axes["log_seabed_s_per_m"] = torch.linspace(lo, hi, self.refine_seabed_nodes,
+                                                        dtype=torch.float64)  # fmt: skip
+        if self.refine_water_depth_nodes:
+            axes["water_depth_m"] = torch.linspace(*self.refine_water_depth_range_m,
+                                                   self.refine_water_depth_nodes,
+                                                   dtype=torch.float64)  # fmt: skip
+        if self.refine_source_depth_nodes:
+            axes["source_depth_m"] = torch.linspace(*self.refine_source_depth_range_m,
+                                                    self.refine_source_depth_nodes,
+                                                    dtype=torch.float64)  # fmt: skip
+        return axes
 
     def check(self, plan: DataPlan) -> None:
         """One-line errors for options that do not fit ``plan``'s site (before any work)."""
@@ -146,6 +167,19 @@ class EvalOptions:
             if not top < z < floor:
                 raise ConfigError(f"localizer.refine_source_depths[{i}]={z} must lie in the "
                                   f"water, between {top} and the seafloor at {floor} m")
+        shallowest = (self.refine_water_depth_range_m[0] if self.refine_water_depth_nodes
+                      else floor)  # fmt: skip
+        deepest_source = (self.refine_source_depth_range_m[1] if self.refine_source_depth_nodes
+                          else max(self.refine_source_depths or (plan.spec.source_depth_m,)))
+        if (self.refine_water_depth_nodes or self.refine_source_depth_nodes) and not (
+                deepest_source < shallowest):
+            raise ConfigError(f"localizer.refine_source_depth_range_m / refine_water_depth_range_m"
+                              f": a source at {deepest_source} m would lie below a seafloor at "
+                              f"{shallowest} m")  # fmt: skip
+        if self.refine_water_depth_nodes and len(plan.spec.depth_m) > 2 and not (
+                self.refine_water_depth_range_m[1] < plan.spec.depth_m[2]):
+            raise ConfigError(f"localizer.refine_water_depth_range_m reaches the next interface "
+                              f"at {plan.spec.depth_m[2]} m")  # fmt: skip
 
     @classmethod
     def from_config(cls, loc) -> EvalOptions:
@@ -153,8 +187,9 @@ class EvalOptions:
         opts = {f.name: getattr(loc, f.name) for f in fields(cls)}
         depths = opts["refine_source_depths"]
         opts["refine_source_depths"] = None if depths is None else tuple(float(v) for v in depths)
-        opts["refine_seabed_range_s_per_m"] = tuple(float(v) for v in
-                                                    opts["refine_seabed_range_s_per_m"])
+        for key in ("refine_seabed_range_s_per_m", "refine_water_depth_range_m",
+                    "refine_source_depth_range_m"):
+            opts[key] = tuple(float(v) for v in opts[key])
         return cls(**opts)
 
 
@@ -459,7 +494,7 @@ def _refined_dipole(table, test, idx: slice, d, w, starts, plan: DataPlan, e: Ev
     bound (``crlb_dipole/...``) and the heading and moment errors."""
     from uwmarl.localization.inversion import (
         DipoleBasis,
-        EarthLine,
+        EarthGrid,
         crlb_rmse_dipole,
         crlb_rmse_earth,
         refine_dipole,
@@ -475,12 +510,15 @@ def _refined_dipole(table, test, idx: slice, d, w, starts, plan: DataPlan, e: Ev
     depths = e.refine_source_depths or (plan.spec.source_depth_m,)
     scan = (e.refine_grid, float(plan.spec.cell_m), 2) if e.refine_grid else None
     t0 = time.perf_counter()
-    if e.refine_seabed_nodes:  # the seabed conductivity estimated too, at every source depth
-        lo, hi = (math.log(v) for v in e.refine_seabed_range_s_per_m)
-        nodes = torch.linspace(lo, hi, e.refine_seabed_nodes, dtype=torch.float64)
-        fits = [refine_earth(EarthLine(lambda s, z=z: earth_table(
-                    plan, {"source_depth_m": z, "log_seabed_s_per_m": s}), nodes), d, w, starts,
-                    site_m=plan.spec.site_m, iters=e.refine_dipole_iters, local_grid=scan)
+    axes = e.earth_axes()
+    if axes:  # earth parameters estimated too (a grid profile + polish), at every source depth
+
+        def node_table(values, z):
+            return earth_table(plan, {"source_depth_m": z} | values)
+
+        fits = [refine_earth(EarthGrid(lambda v, z=z: node_table(v, z), axes), d, w, starts,
+                             site_m=plan.spec.site_m, iters=e.refine_dipole_iters,
+                             local_grid=scan)
                 for z in depths]  # fmt: skip
     else:
         fits = [refine_dipole(basis if z == plan.spec.source_depth_m
@@ -493,12 +531,19 @@ def _refined_dipole(table, test, idx: slice, d, w, starts, plan: DataPlan, e: Ev
     xy, m, h = (torch.stack([f[j] for f in fits])[pick, ar] for j in range(3))
     z_hat = torch.tensor(depths, dtype=torch.float64)[pick]
     out = located("refined_dipole", xy, idx, time.perf_counter() - t0, bound_of=bound)
-    if e.refine_seabed_nodes:
-        s_hat = torch.stack([f[3] for f in fits])[pick, ar]
+    if axes:
+        s_hat = torch.stack([f[3] for f in fits])[pick, ar]  # (n, P)
         models = plan.spec.earth_models(plan.seed, "test")
-        true_s = torch.tensor([math.log(mdl[1][2]) for mdl in models],
-                              dtype=torch.float64)[test["earth"][idx]]  # fmt: skip
-        out["refined_dipole/seabed_log_err_median"] = float((s_hat - true_s).abs().median())
+        true = {"log_seabed_s_per_m": [math.log(mdl[1][2]) for mdl in models],
+                "water_depth_m": [mdl[0][1] for mdl in models],
+                "source_depth_m": [mdl[2] for mdl in models]}  # fmt: skip
+        names = {"log_seabed_s_per_m": "seabed_log_err_median",
+                 "water_depth_m": "water_depth_err_m_median",
+                 "source_depth_m": "source_depth_err_m_median"}  # fmt: skip
+        for k, key in enumerate(axes):
+            truth = torch.tensor(true[key], dtype=torch.float64)[test["earth"][idx]]
+            err = (s_hat[:, k] - truth).abs().median()
+            out[f"refined_dipole/{names[key]}"] = float(err)
     dh = torch.remainder(h - test["heading"][idx] + math.pi, 2 * math.pi) - math.pi
     out["refined_dipole/heading_err_deg_median"] = float(dh.abs().median()) * 180 / math.pi
     rel = (m / test["moment"][idx] - 1).abs()

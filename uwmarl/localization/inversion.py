@@ -322,94 +322,130 @@ def refine_dipole(basis: BasisForward, d_obs: torch.Tensor, w: torch.Tensor, xy0
     return xy, m, h, cur
 
 
-class EarthLine:
-    """Unit-dipole bases (:class:`DipoleBasis`) of one earth parameter ``s`` on uniform nodes
-    ``s_0 < ... < s_{M-1}`` (M >= 3; e.g. s = ln seabed conductivity), everything else of the
-    earth fixed; between nodes the data are the quadratic Lagrange interpolation of the three
-    nodes around a centre node ``c`` (1 <= c <= M - 2), valid on ``[s_{c-1}, s_{c+1}]``."""
+class EarthGrid:
+    """Unit-dipole bases (:class:`DipoleBasis`) on a tensor grid of P earth parameters (e.g. ln
+    seabed conductivity, water depth, source depth), each on uniform nodes (at least 3),
+    everything else of the earth fixed. Between nodes the data are the tensor-product quadratic
+    Lagrange interpolation of the 3^P nodes around a centre node ``c`` (each index
+    1 <= c_k <= M_k - 2), valid on ``[s_{c-1}, s_{c+1}]`` along every axis.
 
-    def __init__(self, make_table: Callable[[float], object], nodes) -> None:
-        self.nodes = torch.as_tensor(nodes, dtype=torch.float64)
-        if self.nodes.numel() < 3:
-            raise ValueError("an earth line needs at least 3 nodes")
-        self.step = float(self.nodes[1] - self.nodes[0])
-        if not torch.allclose(self.nodes.diff(), torch.full_like(self.nodes[1:], self.step)):
-            raise ValueError("the nodes of an earth line must be uniform")
-        self.bases = [DipoleBasis(make_table(float(v))) for v in self.nodes]
+    ``make_table(values)`` builds the field table of one node from ``{name: value}``;
+    ``axes`` maps each parameter's name to its nodes."""
 
-    def lagrange(self, s: torch.Tensor, c: int) -> tuple[torch.Tensor, torch.Tensor]:
-        """Weights ``(..., 3)`` of nodes c - 1, c, c + 1 at ``s`` and their derivatives in s."""
-        u = (s - self.nodes[c]) / self.step
+    def __init__(self, make_table: Callable[[dict[str, float]], object],
+                 axes: dict[str, torch.Tensor]) -> None:
+        import itertools
+
+        self.names = list(axes)
+        self.nodes = [torch.as_tensor(v, dtype=torch.float64) for v in axes.values()]
+        self.steps = []
+        for name, v in zip(self.names, self.nodes):
+            if v.numel() < 3:
+                raise ValueError(f"earth parameter {name}: at least 3 nodes are needed")
+            step = float(v[1] - v[0])
+            if step <= 0 or not torch.allclose(v.diff(), torch.full_like(v[1:], step)):
+                raise ValueError(f"earth parameter {name}: the nodes must be uniform, rising")
+            self.steps.append(step)
+        self.shape = tuple(v.numel() for v in self.nodes)
+        self.index = list(itertools.product(*(range(m) for m in self.shape)))
+        self.bases = {i: DipoleBasis(make_table({n: float(v[k]) for n, v, k in
+                                                 zip(self.names, self.nodes, i)}))
+                      for i in self.index}  # fmt: skip
+        self._offsets = list(itertools.product((-1, 0, 1), repeat=len(self.names)))
+
+    def values(self, i: tuple[int, ...]) -> torch.Tensor:
+        """The parameter values ``(P,)`` of node ``i``."""
+        return torch.stack([v[k] for v, k in zip(self.nodes, i)])
+
+    def _lagrange(self, s: torch.Tensor, k: int, c: int):
+        """Weights ``(..., 3)`` of nodes c - 1, c, c + 1 of axis k at ``s`` and their slopes."""
+        u = (s - self.nodes[k][c]) / self.steps[k]
         weights = torch.stack([u * (u - 1) / 2, 1 - u * u, u * (u + 1) / 2], -1)
-        slopes = torch.stack([u - 0.5, -2 * u, u + 0.5], -1) / self.step
+        slopes = torch.stack([u - 0.5, -2 * u, u + 0.5], -1) / self.steps[k]
         return weights, slopes
 
-    def basis_and_jacobian(self, theta: torch.Tensor, c: int):
-        """``theta`` ``(..., 3)`` = (x, y, s) -> unit-dipole data ``(..., D, 2)`` and their
-        derivatives in (x, y, s) ``(..., D, 2, 3)``."""
-        xy, s = theta[..., :2], theta[..., 2]
-        lw, dl = self.lagrange(s, c)
+    def basis_and_jacobian(self, theta: torch.Tensor, c: tuple[int, ...]):
+        """``theta`` ``(..., 2 + P)`` = (x, y, s_1..s_P) -> unit-dipole data ``(..., D, 2)`` and
+        their derivatives in theta ``(..., D, 2, 2 + P)``."""
+        xy, p = theta[..., :2], len(self.names)
+        lag = [self._lagrange(theta[..., 2 + k], k, c[k]) for k in range(p)]
         a = da = 0.0
-        for i in range(3):
-            ai, dai = _basis_and_jacobian(self.bases[c - 1 + i], xy)
-            a = a + lw[..., i, None, None] * ai
-            da_s = dl[..., i, None, None, None] * ai.unsqueeze(-1)
-            da = da + torch.cat([lw[..., i, None, None, None] * dai, da_s], -1)
+        for off in self._offsets:
+            ai, dai = _basis_and_jacobian(self.bases[tuple(ck + o for ck, o in zip(c, off))], xy)
+            lw = [lag[k][0][..., o + 1] for k, o in enumerate(off)]
+            weight = math.prod(lw)
+            cols = [weight[..., None, None, None] * dai]
+            for k, o in enumerate(off):  # d/ds_k: the slope on axis k, the weights elsewhere
+                slope = lag[k][1][..., o + 1] * math.prod(lw[:k] + lw[k + 1:])
+                cols.append((slope[..., None, None] * ai).unsqueeze(-1))
+            a = a + weight[..., None, None] * ai
+            da = da + torch.cat(cols, -1)
         return a, da
 
 
-def refine_earth(line: EarthLine, d_obs: torch.Tensor, w: torch.Tensor, xy0: torch.Tensor, *,
+def refine_earth(grid: EarthGrid, d_obs: torch.Tensor, w: torch.Tensor, xy0: torch.Tensor, *,
                  site_m: tuple[float, float, float, float], iters: int = 20,
                  profile_iters: int = 8, local_grid: tuple[int, float, int] | None = None):
-    """:func:`refine_dipole` with one earth parameter ``s`` unknown too (``line``'s, e.g. the
-    seabed conductivity): a profile (the dipole refinement from ``xy0`` at every node of
-    ``line``, ``profile_iters`` steps; least misfit wins), then Levenberg-Marquardt over
-    (x, y, s) from the best node, the moment vector eliminated as before and the data
-    interpolated between the three nodes around it (the parabola through their misfits gives
-    the start of s). The polish is kept only where it lowers the misfit. Returns ``(xy (B, 2),
-    moment (B,), heading (B,), s (B,), misfit (B,))``."""
+    """:func:`refine_dipole` with ``grid``'s earth parameters unknown too: a profile (the dipole
+    refinement from ``xy0`` at every node, ``profile_iters`` steps; least misfit wins), then
+    Levenberg-Marquardt over (x, y, s_1..s_P) from the best node, the moment vector eliminated
+    as before and the data interpolated between the 3^P nodes around it (along each axis the
+    parabola through the profile's misfits gives the start). The polish is kept only where it
+    lowers the misfit. Returns ``(xy (B, 2), moment (B,), heading (B,), s (B, P), misfit
+    (B,))``."""
     x0, x1, y0, y1 = site_m
-    fits = [refine_dipole(b, d_obs, w, xy0, site_m=site_m, iters=profile_iters,
-                          local_grid=local_grid) for b in line.bases]  # fmt: skip
-    phis = torch.stack([f[3] for f in fits])  # (M, B)
-    j = phis.argmin(0)
-    ar = torch.arange(j.numel())
-    xy = torch.stack([f[0] for f in fits])[j, ar]
-    cur = phis[j, ar]
-    s = line.nodes[j].clone()
-    m_nodes = line.nodes.numel()
-    centre = j.clamp(1, m_nodes - 2)
-    dw_all, ww_all = d_obs[:, None], w[:, None]
-    for c in centre.unique().tolist():
-        idx = (centre == c).nonzero().squeeze(-1)
-        pm, p0, pp = phis[c - 1, idx], phis[c, idx], phis[c + 1, idx]
-        curv = pm - 2 * p0 + pp
-        t = torch.where(curv > 0, (pm - pp) / (2 * curv.clamp_min(1e-300)), j[idx] - c)
-        s_lo, s_hi = float(line.nodes[c - 1]), float(line.nodes[c + 1])
-        s0 = (line.nodes[c] + t.clamp(-1.0, 1.0) * line.step).clamp(s_lo, s_hi)
-        theta0 = torch.cat([xy[idx], s0[:, None]], -1)[:, None]  # (b, 1, 3)
-        lo = torch.tensor([x0, y0, s_lo], dtype=torch.float64)
-        hi = torch.tensor([x1, y1, s_hi], dtype=torch.float64)
-        dw, ww = dw_all[idx], ww_all[idx]
+    fits = [refine_dipole(grid.bases[i], d_obs, w, xy0, site_m=site_m, iters=profile_iters,
+                          local_grid=local_grid) for i in grid.index]  # fmt: skip
+    phis = torch.stack([f[3] for f in fits]).reshape(*grid.shape, -1)  # (M_1..M_P, B)
+    flat = phis.reshape(-1, phis.shape[-1]).argmin(0)
+    b, p = flat.numel(), len(grid.names)
+    ar = torch.arange(b)
+    best = torch.stack(torch.unravel_index(flat, grid.shape), -1)  # (B, P)
+    xy = torch.stack([f[0] for f in fits])[flat, ar]
+    cur = phis.reshape(-1, b)[flat, ar]
+    s = torch.stack([grid.nodes[k][best[:, k]] for k in range(p)], -1)
+    centre = torch.stack([best[:, k].clamp(1, grid.shape[k] - 2) for k in range(p)], -1)
+    groups = {tuple(c.tolist()) for c in centre}
+    for c in sorted(groups):
+        idx = (centre == torch.tensor(c)).all(-1).nonzero().squeeze(-1)
+        s0 = []
+        for k in range(p):  # the parabola through the misfits along axis k, at the best node
+            at = [best[idx, j] for j in range(p)]
+            vals = []
+            for o in (-1, 0, 1):
+                at_k = list(at)
+                at_k[k] = torch.full_like(at[k], c[k] + o)
+                vals.append(phis[(*at_k, idx)])
+            pm, p0, pp = vals
+            curv = pm - 2 * p0 + pp
+            t = torch.where(curv > 0, (pm - pp) / (2 * curv.clamp_min(1e-300)),
+                            (best[idx, k] - c[k]).to(torch.float64))  # fmt: skip
+            s0.append(grid.nodes[k][c[k]] + t.clamp(-1.0, 1.0) * grid.steps[k])
+        theta0 = torch.cat([xy[idx], torch.stack(s0, -1)], -1)[:, None]  # (b, 1, 2 + P)
+        lo = torch.tensor([x0, y0, *(float(grid.nodes[k][c[k] - 1]) for k in range(p))],
+                          dtype=torch.float64)  # fmt: skip
+        hi = torch.tensor([x1, y1, *(float(grid.nodes[k][c[k] + 1]) for k in range(p))],
+                          dtype=torch.float64)  # fmt: skip
+        dw, ww = d_obs[idx, None], w[idx, None]
 
         def phi(th, c=c, dw=dw, ww=ww):
-            return _projected_misfit(line.basis_and_jacobian(th, c)[0], dw, ww)
+            return _projected_misfit(grid.basis_and_jacobian(th, c)[0], dw, ww)
 
         def residuals(th, c=c, dw=dw, ww=ww):
-            return _varpro(*line.basis_and_jacobian(th, c), dw, ww)
+            return _varpro(*grid.basis_and_jacobian(th, c), dw, ww)
 
+        theta0 = torch.maximum(torch.minimum(theta0, hi), lo)
         theta, phi_c = damped_gauss_newton(
             theta0, phi, residuals, iters=iters,
-            project=lambda p, lo=lo, hi=hi: torch.maximum(torch.minimum(p, hi), lo))
+            project=lambda q, lo=lo, hi=hi: torch.maximum(torch.minimum(q, hi), lo))
         better = phi_c[:, 0] < cur[idx]
         xy[idx] = torch.where(better[:, None], theta[:, 0, :2], xy[idx])
-        s[idx] = torch.where(better, theta[:, 0, 2], s[idx])
+        s[idx] = torch.where(better[:, None], theta[:, 0, 2:], s[idx])
         cur[idx] = torch.where(better, phi_c[:, 0], cur[idx])
-    a = torch.empty(j.numel(), d_obs.shape[-1], 2, dtype=torch.float64)
-    for c in centre.unique().tolist():
-        idx = (centre == c).nonzero().squeeze(-1)
-        theta = torch.cat([xy[idx], s[idx, None]], -1)
-        a[idx] = line.basis_and_jacobian(theta, c)[0]
+    a = torch.empty(b, d_obs.shape[-1], 2, dtype=torch.float64)
+    for c in sorted(groups):
+        idx = (centre == torch.tensor(c)).all(-1).nonzero().squeeze(-1)
+        a[idx] = grid.basis_and_jacobian(torch.cat([xy[idx], s[idx]], -1), c)[0]
     m, h = _moment_heading(a, d_obs, w)
     return xy, m, h, s, cur
 
