@@ -23,3 +23,34 @@ def test_ci95_of_identical_or_single_episodes():
     assert ci95(same)["track_ratio_ci95"] == 0.0
     assert math.isnan(ci95([{"track_ratio": 0.5}])["track_ratio_ci95"])
     assert ci95([]) == {}
+
+
+def test_contacts_are_split_by_kind_and_exits_counted_apart():
+    """Three one-step episodes of 2 AUVs (hull radius 0.5 m): an obstacle contact (0.4 m from a
+    surface), a team-mate contact (hulls 0.9 m apart) and a termination with neither (a site
+    exit); each is one contact of its kind, the exit is not a contact."""
+    import torch
+    from tensordict import TensorDict
+
+    from uwmarl.rl.metrics import EpisodeStats
+
+    b, n = 3, 2
+    obstacle = torch.tensor([[0.4, 5.0], [5.0, 5.0], [5.0, 5.0]])
+    mate = torch.tensor([[3.0, 3.0], [0.9, 0.9], [3.0, 3.0]])
+    nxt = TensorDict({
+        "agents": TensorDict({
+            "reward": torch.zeros(b, n, 1),
+            "info": TensorDict({"dist_target": torch.full((b, n, 1), 9.0),
+                                "min_dist_obstacle": obstacle[..., None],
+                                "min_dist_teammate": mate[..., None]}, batch_size=(b, n)),
+        }, batch_size=(b, n)),
+        "info": TensorDict({"lambda2": torch.ones(b, 1), "captures": torch.zeros(b, 1)},
+                           batch_size=(b,)),
+        "terminated": torch.ones(b, 1, dtype=torch.bool),
+        "done": torch.ones(b, 1, dtype=torch.bool),
+    }, batch_size=(b,))  # fmt: skip
+    stats = EpisodeStats(b, n, target_distance_m=2.5, radius_m=0.5, dt_s=0.2)
+    stats.step(TensorDict({"next": nxt}, batch_size=(b,)))
+    got = [(r["collisions"], r["obstacle_contacts"], r["mate_contacts"], r["exits"])
+           for r in stats.rows]  # fmt: skip
+    assert got == [(1.0, 1.0, 0.0, 0.0), (1.0, 0.0, 1.0, 0.0), (0.0, 0.0, 0.0, 1.0)]

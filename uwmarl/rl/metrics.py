@@ -11,7 +11,8 @@ captures so far (B,). :class:`EpisodeStats` accumulates them per env and closes 
 * ``mean_distance_m``: nearest AUV's distance to the target, averaged over the episode's steps;
 * ``time_to_contact_s``: first step with an AUV within the target distance, times dt (episodes
   without contact are left out; ``contact_rate`` is their complement);
-* ``collisions``: contacts with an obstacle or a team-mate (hull radius) per episode;
+* ``collisions``: contacts with an obstacle or a team-mate (hull radius) per episode, split
+  into ``obstacle_contacts`` and ``mate_contacts`` (a step with both counts in each);
 * ``exits``: terminations without a contact per episode (an AUV left the site);
 * ``connected``: fraction of steps with lambda_2 > 0 (eqs 11-13: the link graph is connected;
   0 for N = 1); ``lambda2``: its mean algebraic connectivity (eq 24's r_C);
@@ -31,7 +32,7 @@ from tensordict import TensorDictBase
 from uwmarl.utils.stats import mean_ci
 
 _SUMS = ("team", "within_any", "within_all", "dist", "connected", "lambda2", "collisions",
-         "exits", "steps")
+         "obstacle_contacts", "mate_contacts", "exits", "steps")
 
 
 class EpisodeStats:
@@ -61,9 +62,9 @@ class EpisodeStats:
         rew = nxt.get(("agents", "reward")).reshape(self.b, self.n)
         info = nxt.get(("agents", "info"))
         d = info.get("dist_target").reshape(self.b, self.n)
-        collided = (info.get("min_dist_obstacle").reshape(self.b, self.n) <= self.radius) | (
-            info.get("min_dist_teammate").reshape(self.b, self.n) <= 2 * self.radius
-        )
+        hit_obstacle = info.get("min_dist_obstacle").reshape(self.b, self.n) <= self.radius
+        hit_mate = info.get("min_dist_teammate").reshape(self.b, self.n) <= 2 * self.radius
+        collided = hit_obstacle | hit_mate
         lam2 = nxt.get(("info", "lambda2")).reshape(self.b)
         # a termination without a contact is an AUV leaving the site (env.terminate_on_exit)
         exited = nxt.get("terminated").reshape(self.b) & ~collided.any(-1)
@@ -81,6 +82,8 @@ class EpisodeStats:
         s["connected"] += (lam2 > 1e-6).float() * w
         s["lambda2"] += lam2 * w
         s["collisions"] += collided.any(-1).float() * w
+        s["obstacle_contacts"] += hit_obstacle.any(-1).float() * w
+        s["mate_contacts"] += hit_mate.any(-1).float() * w
         s["exits"] += exited.float() * w
         s["steps"] += w
         s["captures"] = torch.where(live, caps, s["captures"])
@@ -107,6 +110,8 @@ class EpisodeStats:
                 "mean_distance_m": float(s["dist"][i]) / steps,
                 "time_to_contact_s": fc * self.dt if fc > 0 else math.nan,
                 "collisions": float(s["collisions"][i]),
+                "obstacle_contacts": float(s["obstacle_contacts"][i]),
+                "mate_contacts": float(s["mate_contacts"][i]),
                 "exits": float(s["exits"][i]),
                 "connected": float(s["connected"][i]) / steps,
                 "lambda2": float(s["lambda2"][i]) / steps,

@@ -259,6 +259,7 @@ TABLE = (
     ("track_ratio", "track ratio (any)", ".3f"),
     ("track_ratio_all", "track ratio (all)", ".3f"),
     ("collisions", "contacts / episode", ".2f"),
+    ("obstacle_contacts", "with obstacles", ".2f"),
     ("exits", "site exits / episode", ".2f"),
     ("time_to_contact_s", "first contact (s)", ".1f"),
     ("mean_distance_m", "nearest distance (m)", ".2f"),
