@@ -62,7 +62,16 @@ DELIBERATE: dict[str, dict[str, str]] = {
         "algorithm.alpha_auto": "recipe=scratch",
         "algorithm.updates_per_frame": "recipe=scratch",
         "train.num_envs": "recipe=scratch",
-        "train.eval_every": "recipe=scratch",
+        # recipe=scratch_v2: the second version on top of it (make run's recipe)
+        "env.obs_mate_velocity": "recipe=scratch_v2",
+        "env.obs_obstacles_sorted": "recipe=scratch_v2",
+        "env.obstacle_layout": "recipe=scratch_v2",
+        "algorithm.share_actor_params": "recipe=scratch_v2",
+        "algorithm.share_critic_params": "recipe=scratch_v2",
+        "algorithm.fast_update": "recipe=scratch_v2",
+        "train.eval_every": "recipe=scratch_v2",
+        "train.eval_seeds": "recipe=scratch_v2",
+        "train.select": "recipe=scratch_v2",
     },
 }
 
