@@ -32,6 +32,7 @@ def test_pipeline_quick_writes_fused_metrics(tmp_path):
         assert (pol / f).is_file(), f
     assert list((pol / "tb").rglob("events.out.tfevents*"))
     assert "| table1 | masac (localizer) |" in (tmp_path / "suite.md").read_text()
+    assert "fused_r10/table1/track_ratio" in m and m["train_source"] == "localizer"
     assert (tmp_path / "trajectory.png").stat().st_size > 1000
     from uwmarl.envs.render import load_episode
 
@@ -47,6 +48,17 @@ def test_pipeline_quick_writes_fused_metrics(tmp_path):
     assert not (again / "policy").exists()
 
 
+def test_pipeline_trains_on_the_true_position_on_request(tmp_path):
+    res = _run(tmp_path, "pipeline.train_source=truth", "pipeline.extra_refresh=[]")
+    assert res.returncode == 0, res.stderr[-2000:]
+    m = json.loads((tmp_path / "metrics.json").read_text())
+    assert m["train_source"] == "truth" and "fused_r10/table1/track_ratio" not in m
+    import torch
+
+    ckpt = torch.load(tmp_path / "policy" / "checkpoint.pt", weights_only=False)
+    assert ckpt["env"]["source"]["kind"] != "localizer"
+
+
 def test_pipeline_site_mismatch_is_one_line(tmp_path):
     res = _run(tmp_path, "data=survey4km", "physics=sea50m")
     assert res.returncode == 2
@@ -55,11 +67,10 @@ def test_pipeline_site_mismatch_is_one_line(tmp_path):
 
 
 def test_pipeline_trains_with_the_localizer_in_the_loop(tmp_path):
-    # Algorithm 1 as written: the policy trains on the localizer's estimate (every 10 steps) and
-    # is evaluated at refresh 1 (the default) and 5; with checkpoint selection the fused
+    # Algorithm 1 as written (the default): the policy trains on the localizer's estimate (every
+    # 10 steps) and is evaluated at refresh 1 and 5; with checkpoint selection the fused
     # evaluation uses the selected checkpoint
-    res = _run(tmp_path, "pipeline.train_source=localizer", "pipeline.extra_refresh=[5]",
-               "train.select=safe_track")
+    res = _run(tmp_path, "pipeline.extra_refresh=[5]", "train.select=safe_track")
     assert res.returncode == 0, res.stderr[-2000:]
     m = json.loads((tmp_path / "metrics.json").read_text())
     assert m["train_source"] == "localizer" and m["train_refresh_every"] == 10

@@ -22,12 +22,13 @@ class PipelineConfig:
     """Training positions of the localizer run (``None``: ``data.n_train``)."""
     refresh_every: int = 1
     """Env steps between localizer estimates (the estimate is held in between)."""
-    extra_refresh: list[int] = field(default_factory=list)
+    extra_refresh: list[int] = field(default_factory=lambda: [5, 10])
     """More refresh intervals to evaluate the fused policy and the tracker at (variants
-    ``fused_r<k>`` / ``heuristic_fused_r<k>``), e.g. ``[5, 10]``."""
-    train_source: str = "truth"
-    """Target position the policy trains on: ``truth`` or ``localizer`` (Algorithm 1 as written:
-    the trained localizer's estimate, every ``train_refresh_every`` steps, during RL training)."""
+    ``fused_r<k>`` / ``heuristic_fused_r<k>``; ``[]``: none)."""
+    train_source: str = "localizer"
+    """Target position the policy trains on: ``localizer`` (Algorithm 1 as written: the trained
+    localizer's estimate, every ``train_refresh_every`` steps, during RL training; README: it
+    tracks better than training on the true position on every scenario, seed 0) or ``truth``."""
     train_refresh_every: int = 10
     """``train_source=localizer``: env steps between estimates during training."""
     suite_episodes: int | None = None
