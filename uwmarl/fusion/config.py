@@ -27,8 +27,9 @@ class PipelineConfig:
     ``fused_r<k>`` / ``heuristic_fused_r<k>``; ``[]``: none)."""
     train_source: str = "localizer"
     """Target position the policy trains on: ``localizer`` (Algorithm 1 as written: the trained
-    localizer's estimate, every ``train_refresh_every`` steps, during RL training; README: it
-    tracks better than training on the true position on every scenario, seed 0) or ``truth``."""
+    localizer's estimate, every ``train_refresh_every`` steps, during RL training; README,
+    "Algorithm 1 as written": it tracks better than training on the true position, seed 0) or
+    ``truth``."""
     train_refresh_every: int = 10
     """``train_source=localizer``: env steps between estimates during training."""
     suite_episodes: int | None = None

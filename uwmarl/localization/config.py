@@ -11,7 +11,6 @@ here too, so a sweep over ``localizer`` swaps the whole recipe. Registered at im
 from __future__ import annotations
 
 import math
-
 from dataclasses import dataclass, field
 from typing import ClassVar
 
@@ -149,19 +148,22 @@ class LocalizerConfig:
 register("localizer", LocalizerConfig)
 
 
-def earth_axes(loc) -> dict[str, tuple[int, list[float]]]:
-    """``{seabed | water_depth | source_depth: (nodes, [low, high])}`` of a localizer config."""
-    return {"seabed": (loc.refine_seabed_nodes, list(loc.refine_seabed_range_s_per_m)),
-            "water_depth": (loc.refine_water_depth_nodes, list(loc.refine_water_depth_range_m)),
-            "source_depth": (loc.refine_source_depth_nodes,
-                             list(loc.refine_source_depth_range_m))}  # fmt: skip
+#: The earth parameters the dipole refinement can estimate (``refine_<key>_nodes`` over
+#: ``refine_<key>_range_<unit>``): key -> (the field-table parameter they set, the range key,
+#: its unit, log-spaced nodes).
+EARTH_SEARCH = {
+    "seabed": ("log_seabed_s_per_m", "refine_seabed_range_s_per_m", "S/m", True),
+    "water_depth": ("water_depth_m", "refine_water_depth_range_m", "m", False),
+    "source_depth": ("source_depth_m", "refine_source_depth_range_m", "m", False),
+}
 
 
 def validate_localizer(loc: LocalizerConfig) -> None:
     """The checks of a ``localizer`` node beyond its ranges (one-line ConfigErrors)."""
     from uwmarl.utils.errors import ConfigError
 
-    for key, (nodes, lo_hi) in earth_axes(loc).items():
+    for key, (_, range_key, unit, _) in EARTH_SEARCH.items():
+        nodes, lo_hi = getattr(loc, f"refine_{key}_nodes"), list(getattr(loc, range_key))
         if nodes == 0:
             continue
         if nodes < 3:
@@ -171,9 +173,8 @@ def validate_localizer(loc: LocalizerConfig) -> None:
             raise ConfigError(f"localizer.refine_{key}_nodes needs localizer.refine_dipole=true")
         if (len(lo_hi) != 2 or not all(math.isfinite(v) for v in lo_hi)
                 or not 0 < lo_hi[0] < lo_hi[1]):  # fmt: skip
-            unit = "S/m" if key == "seabed" else "m"
-            raise ConfigError(f"localizer.refine_{key}_range_{'s_per_m' if key == 'seabed' else 'm'}"
-                              f"={list(lo_hi)} must be [low, high] {unit} with 0 < low < high")
+            raise ConfigError(f"localizer.{range_key}={lo_hi} must be [low, high] {unit} with "
+                              "0 < low < high")  # fmt: skip
     if loc.refine_source_depth_nodes and loc.refine_source_depths:
         raise ConfigError("localizer.refine_source_depth_nodes and localizer.refine_source_depths "
                           "both search the source depth: set one")  # fmt: skip

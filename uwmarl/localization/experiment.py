@@ -11,14 +11,14 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 import torch
 from torch import nn
 
 from uwmarl.localization.checkpoint import checkpoint_meta, physics_mismatch, read_localizer
-from uwmarl.localization.config import LocalizerConfig
+from uwmarl.localization.config import EARTH_SEARCH, LocalizerConfig
 from uwmarl.localization.dataset import (
     DatasetSpec,
     check_noise,
@@ -137,27 +137,24 @@ class EvalOptions:
     refine_dipole_iters: int = LocalizerConfig.refine_dipole_iters
     refine_source_depths: tuple[float, ...] | None = None
     refine_seabed_nodes: int = LocalizerConfig.refine_seabed_nodes
-    refine_seabed_range_s_per_m: tuple[float, float] = (0.4, 2.5)
+    refine_seabed_range_s_per_m: tuple[float, float] = field(
+        default_factory=lambda: tuple(LocalizerConfig().refine_seabed_range_s_per_m))
     refine_water_depth_nodes: int = LocalizerConfig.refine_water_depth_nodes
-    refine_water_depth_range_m: tuple[float, float] = (44.0, 56.0)
+    refine_water_depth_range_m: tuple[float, float] = field(
+        default_factory=lambda: tuple(LocalizerConfig().refine_water_depth_range_m))
     refine_source_depth_nodes: int = LocalizerConfig.refine_source_depth_nodes
-    refine_source_depth_range_m: tuple[float, float] = (2.0, 32.0)
+    refine_source_depth_range_m: tuple[float, float] = field(
+        default_factory=lambda: tuple(LocalizerConfig().refine_source_depth_range_m))
 
     def earth_axes(self) -> dict[str, torch.Tensor]:
         """The estimated earth parameters (:data:`EARTH_STEPS` names) and their nodes."""
         axes = {}
-        if self.refine_seabed_nodes:
-            lo, hi = (math.log(v) for v in self.refine_seabed_range_s_per_m)
-            axes["log_seabed_s_per_m"] = torch.linspace(lo, hi, self.refine_seabed_nodes,
-                                                        dtype=torch.float64)  # fmt: skip
-        if self.refine_water_depth_nodes:
-            axes["water_depth_m"] = torch.linspace(*self.refine_water_depth_range_m,
-                                                   self.refine_water_depth_nodes,
-                                                   dtype=torch.float64)  # fmt: skip
-        if self.refine_source_depth_nodes:
-            axes["source_depth_m"] = torch.linspace(*self.refine_source_depth_range_m,
-                                                    self.refine_source_depth_nodes,
-                                                    dtype=torch.float64)  # fmt: skip
+        for key, (name, range_key, _, log) in EARTH_SEARCH.items():
+            n = getattr(self, f"refine_{key}_nodes")
+            if n:
+                lo, hi = getattr(self, range_key)
+                lo, hi = (math.log(lo), math.log(hi)) if log else (lo, hi)
+                axes[name] = torch.linspace(lo, hi, n, dtype=torch.float64)
         return axes
 
     def check(self, plan: DataPlan) -> None:
@@ -187,9 +184,8 @@ class EvalOptions:
         opts = {f.name: getattr(loc, f.name) for f in fields(cls)}
         depths = opts["refine_source_depths"]
         opts["refine_source_depths"] = None if depths is None else tuple(float(v) for v in depths)
-        for key in ("refine_seabed_range_s_per_m", "refine_water_depth_range_m",
-                    "refine_source_depth_range_m"):
-            opts[key] = tuple(float(v) for v in opts[key])
+        for _, range_key, _, _ in EARTH_SEARCH.values():
+            opts[range_key] = tuple(float(v) for v in opts[range_key])
         return cls(**opts)
 
 
@@ -533,17 +529,13 @@ def _refined_dipole(table, test, idx: slice, d, w, starts, plan: DataPlan, e: Ev
     out = located("refined_dipole", xy, idx, time.perf_counter() - t0, bound_of=bound)
     if axes:
         s_hat = torch.stack([f[3] for f in fits])[pick, ar]  # (n, P)
-        models = plan.spec.earth_models(plan.seed, "test")
-        true = {"log_seabed_s_per_m": [math.log(mdl[1][2]) for mdl in models],
-                "water_depth_m": [mdl[0][1] for mdl in models],
-                "source_depth_m": [mdl[2] for mdl in models]}  # fmt: skip
-        names = {"log_seabed_s_per_m": "seabed_log_err_median",
-                 "water_depth_m": "water_depth_err_m_median",
-                 "source_depth_m": "source_depth_err_m_median"}  # fmt: skip
-        for k, key in enumerate(axes):
-            truth = torch.tensor(true[key], dtype=torch.float64)[test["earth"][idx]]
-            err = (s_hat[:, k] - truth).abs().median()
-            out[f"refined_dipole/{names[key]}"] = float(err)
+        true = _true_earth(plan, test)
+        metric = {"log_seabed_s_per_m": "seabed_log_err_median",
+                  "water_depth_m": "water_depth_err_m_median",
+                  "source_depth_m": "source_depth_err_m_median"}  # fmt: skip
+        for k, name in enumerate(axes):
+            err = (s_hat[:, k] - true[name][idx]).abs().median()
+            out[f"refined_dipole/{metric[name]}"] = float(err)
     dh = torch.remainder(h - test["heading"][idx] + math.pi, 2 * math.pi) - math.pi
     out["refined_dipole/heading_err_deg_median"] = float(dh.abs().median()) * 180 / math.pi
     rel = (m / test["moment"][idx] - 1).abs()
@@ -556,13 +548,15 @@ def _refined_dipole(table, test, idx: slice, d, w, starts, plan: DataPlan, e: Ev
             test["heading"][idx], eta=plan.noise_eta, floor_v_per_m=plan.noise_floor_v_per_m))
         out["crlb_earth/n_unknown"] = float(len(steps))
     if e.refine_source_depths:
-        true_z = _source_depths(plan, test)[idx]
+        true_z = _true_earth(plan, test)["source_depth_m"][idx]
         out["refined_dipole/source_depth_err_m_median"] = float((z_hat - true_z).abs().median())
     return out
 
 
-def _source_depths(plan: DataPlan, test: dict[str, torch.Tensor]) -> torch.Tensor:
-    """Each test sample's true source depth (m), from its earth model."""
+def _true_earth(plan: DataPlan, test: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
+    """Each test sample's true earth parameters (:data:`EARTH_STEPS` names), from its model."""
     models = plan.spec.earth_models(plan.seed, "test")
-    per_model = torch.tensor([mdl[2] for mdl in models], dtype=torch.float64)
-    return per_model[test["earth"]]
+    per_model = {"log_seabed_s_per_m": [math.log(mdl[1][2]) for mdl in models],
+                 "water_depth_m": [mdl[0][1] for mdl in models],
+                 "source_depth_m": [mdl[2] for mdl in models]}  # fmt: skip
+    return {k: torch.tensor(v, dtype=torch.float64)[test["earth"]] for k, v in per_model.items()}

@@ -18,6 +18,7 @@ parameter), so this is the bound for Gaussian noise of equal variance, the usual
 
 from __future__ import annotations
 
+import itertools
 import math
 import time
 from collections.abc import Callable
@@ -334,8 +335,6 @@ class EarthGrid:
 
     def __init__(self, make_table: Callable[[dict[str, float]], object],
                  axes: dict[str, torch.Tensor]) -> None:
-        import itertools
-
         self.names = list(axes)
         self.nodes = [torch.as_tensor(v, dtype=torch.float64) for v in axes.values()]
         self.steps = []
@@ -352,10 +351,6 @@ class EarthGrid:
                                                  zip(self.names, self.nodes, i)}))
                       for i in self.index}  # fmt: skip
         self._offsets = list(itertools.product((-1, 0, 1), repeat=len(self.names)))
-
-    def values(self, i: tuple[int, ...]) -> torch.Tensor:
-        """The parameter values ``(P,)`` of node ``i``."""
-        return torch.stack([v[k] for v, k in zip(self.nodes, i)])
 
     def _lagrange(self, s: torch.Tensor, k: int, c: int):
         """Weights ``(..., 3)`` of nodes c - 1, c, c + 1 of axis k at ``s`` and their slopes."""
@@ -405,18 +400,14 @@ def refine_earth(grid: EarthGrid, d_obs: torch.Tensor, w: torch.Tensor, xy0: tor
     cur = phis.reshape(-1, b)[flat, ar]
     s = torch.stack([grid.nodes[k][best[:, k]] for k in range(p)], -1)
     centre = torch.stack([best[:, k].clamp(1, grid.shape[k] - 2) for k in range(p)], -1)
-    groups = {tuple(c.tolist()) for c in centre}
-    for c in sorted(groups):
-        idx = (centre == torch.tensor(c)).all(-1).nonzero().squeeze(-1)
+    groups = {c: (centre == torch.tensor(c)).all(-1).nonzero().squeeze(-1)
+              for c in sorted({tuple(c.tolist()) for c in centre})}  # centre node -> samples
+    for c, idx in groups.items():
+        at = [best[idx, j] for j in range(p)]
         s0 = []
         for k in range(p):  # the parabola through the misfits along axis k, at the best node
-            at = [best[idx, j] for j in range(p)]
-            vals = []
-            for o in (-1, 0, 1):
-                at_k = list(at)
-                at_k[k] = torch.full_like(at[k], c[k] + o)
-                vals.append(phis[(*at_k, idx)])
-            pm, p0, pp = vals
+            pm, p0, pp = (phis[(*at[:k], torch.full_like(at[k], c[k] + o), *at[k + 1:], idx)]
+                          for o in (-1, 0, 1))  # fmt: skip
             curv = pm - 2 * p0 + pp
             t = torch.where(curv > 0, (pm - pp) / (2 * curv.clamp_min(1e-300)),
                             (best[idx, k] - c[k]).to(torch.float64))  # fmt: skip
@@ -443,8 +434,7 @@ def refine_earth(grid: EarthGrid, d_obs: torch.Tensor, w: torch.Tensor, xy0: tor
         s[idx] = torch.where(better[:, None], theta[:, 0, 2:], s[idx])
         cur[idx] = torch.where(better, phi_c[:, 0], cur[idx])
     a = torch.empty(b, d_obs.shape[-1], 2, dtype=torch.float64)
-    for c in sorted(groups):
-        idx = (centre == torch.tensor(c)).all(-1).nonzero().squeeze(-1)
+    for c, idx in groups.items():
         a[idx] = grid.basis_and_jacobian(torch.cat([xy[idx], s[idx]], -1), c)[0]
     m, h = _moment_heading(a, d_obs, w)
     return xy, m, h, s, cur
