@@ -69,8 +69,10 @@ def test_pipeline_site_mismatch_is_one_line(tmp_path):
 def test_pipeline_trains_with_the_localizer_in_the_loop(tmp_path):
     # Algorithm 1 as written (the default): the policy trains on the localizer's estimate (every
     # 10 steps) and is evaluated at refresh 1 and 5; with checkpoint selection the fused
-    # evaluation uses the selected checkpoint
-    res = _run(tmp_path, "pipeline.extra_refresh=[5]", "train.select=safe_track")
+    # evaluation uses the selected checkpoint; extrapolated fixes (pipeline.predict) in training
+    # and in every fused evaluation
+    res = _run(tmp_path, "pipeline.extra_refresh=[5]", "train.select=safe_track",
+               "pipeline.predict=constant_velocity")
     assert res.returncode == 0, res.stderr[-2000:]
     m = json.loads((tmp_path / "metrics.json").read_text())
     assert m["train_source"] == "localizer" and m["train_refresh_every"] == 10
@@ -83,9 +85,10 @@ def test_pipeline_trains_with_the_localizer_in_the_loop(tmp_path):
     src = ckpt["env"]["source"]
     assert src["kind"] == "localizer" and src["localizer"]["refresh_every"] == 10
     assert src["localizer"]["checkpoint"] == m["localizer_checkpoint"]
+    assert src["localizer"]["predict"] == m["predict"] == "constant_velocity"
     table = (tmp_path / "suite.md").read_text()
-    assert "| table1 | masac (localizer, refresh 5) |" in table
-    assert "| table1 | heuristic (localizer, refresh 1) |" in table
+    assert "| table1 | masac (localizer, refresh 5, constant velocity) |" in table
+    assert "| table1 | heuristic (localizer, refresh 1, constant velocity) |" in table
 
 
 @pytest.mark.parametrize(("override", "key"), [
@@ -93,6 +96,7 @@ def test_pipeline_trains_with_the_localizer_in_the_loop(tmp_path):
     ("pipeline.extra_refresh=[5,0]", "pipeline.extra_refresh[1]"),
     ("pipeline.extra_refresh=[5,5]", "pipeline.extra_refresh"),
     ("pipeline.train_refresh_every=0", "pipeline.train_refresh_every"),
+    ("pipeline.predict=kalman", "pipeline.predict"),
 ])
 def test_pipeline_bad_fusion_settings_are_one_line(tmp_path, override, key):
     res = _run(tmp_path, override)

@@ -60,6 +60,12 @@ def test_bad_batch_size_and_localizer_keys():
     src.localizer.estimator = "nope"
     with pytest.raises(ConfigError, match="env.source.localizer.estimator"):
         AUVTrackingEnv(replace(EnvConfig(), source=src))
+    for key, bad in (("predict", "kalman"), ("predict_max_speed_mps", 0.0),
+                     ("predict_max_speed_mps", float("nan"))):  # fmt: skip
+        src = SourceConfig(kind="localizer")
+        setattr(src.localizer, key, bad)
+        with pytest.raises(ConfigError, match=f"env.source.localizer.{key}"):
+            AUVTrackingEnv(replace(EnvConfig(), source=src))
 
 
 @pytest.mark.parametrize("name", sorted(p.stem for p in (CONF / "env").glob("*.yaml")))

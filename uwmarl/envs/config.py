@@ -177,8 +177,14 @@ class LocalizerFeedConfig:
     noise_floor_v_per_m: float = 0.0
     """Additive noise floor in V/m (0 = off)."""
     refresh_every: int = 1
-    """The estimate is recomputed every k env steps (and at reset); it is held in between
-    (default: every step, 0.2 s)."""
+    """A new fix every k env steps (and at reset) (default: every step, 0.2 s)."""
+    predict: str = "hold"
+    """What is broadcast between fixes (``uwmarl.envs.target_feed.PREDICTORS``): ``hold`` (the
+    last fix, Algorithm 1 as written) or ``constant_velocity`` (beyond the paper: the last fix
+    extrapolated with the velocity of the last two fixes)."""
+    predict_max_speed_mps: float = 2.0
+    """``constant_velocity``: cap on the extrapolation speed in m/s (above every target speed of
+    the project; a gross fix or a respawn must not fling the estimate across the site)."""
     estimator: str = "grid_match"
     """Registered estimator name (``grid_match``: nearest field on a grid; trained nets later)."""
     checkpoint: str | None = None

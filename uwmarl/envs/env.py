@@ -117,8 +117,8 @@ class AUVTrackingEnv(EnvBase):
     def _make_source(self, estimator, field_fn, noise_fn) -> TargetSource:
         src = self.config.source
         source = SOURCES[src.kind](src, site=self.config.site_m, diagonal_m=self.diagonal,
-                                   estimator=estimator, field_fn=field_fn,
-                                   noise_fn=noise_fn)  # fmt: skip
+                                   dt_s=self.config.auv.dt_s, estimator=estimator,
+                                   field_fn=field_fn, noise_fn=noise_fn)  # fmt: skip
         if hasattr(source, "sensors_xyz"):
             self.sensors_xyz = source.sensors_xyz
         return source
@@ -140,7 +140,7 @@ class AUVTrackingEnv(EnvBase):
             "goal": z(b, 2, device=dev),
             "wp": z(b, dtype=torch.long, device=dev),
         }
-        self._est = z(b, 2, device=dev)
+        self._src: dict[str, torch.Tensor] | None = None  # the position source's state
         self._t = z(b, dtype=torch.long, device=dev)
         self._captures = z(b, dtype=torch.long, device=dev)
         self._was_within = z(b, dtype=torch.bool, device=dev)
@@ -190,7 +190,7 @@ class AUVTrackingEnv(EnvBase):
             "nu": self._nu,
             "tgt_pos": self._tgt["pos"],
             "tgt_vel": self._tgt["vel"],
-            "est": self._est,
+            "est": self._src["est"],
             "captures": self._captures,
         }
         return s if idx is None else {k: v[idx] for k, v in s.items()}
@@ -247,13 +247,13 @@ class AUVTrackingEnv(EnvBase):
         dev = self.device
         eta, txy = self._initial(m)
         tgt = self.motion.reset({"pos": txy}, self.rng)
-        est = self.source.reset(txy, self.rng)
+        src = self.source.reset(txy, self.rng)
         sim = {
             "eta": eta,
             "nu": torch.zeros_like(eta),
             "tgt_pos": tgt["pos"],
             "tgt_vel": tgt["vel"],
-            "est": est,
+            "est": src["est"],
             "captures": torch.zeros(m, dtype=torch.long, device=dev),
         }
         geo = self._geometry(sim)
@@ -261,7 +261,7 @@ class AUVTrackingEnv(EnvBase):
         self._pool = {
             "eta": eta,
             "tgt": tgt,
-            "est": est,
+            "src": src,
             "d_tgt": geo["d_tgt"],
             "within": (geo["d_tgt"] <= self.config.target_distance_m).any(-1),
             "obs": self._observe(sim, geo, z, z),
@@ -294,7 +294,11 @@ class AUVTrackingEnv(EnvBase):
         self._eta = self._eta.index_copy(0, idx, p["eta"][sl])
         self._nu = self._nu.index_fill(0, idx, 0.0)
         self._tgt = {key: self._tgt[key].index_copy(0, idx, p["tgt"][key][sl]) for key in self._tgt}
-        self._est = self._est.index_copy(0, idx, p["est"][sl])
+        if self._src is None:  # the first reset is a full one: the source's own state keys
+            self._src = {key: v[sl].clone() for key, v in p["src"].items()}
+        else:
+            self._src = {key: self._src[key].index_copy(0, idx, p["src"][key][sl])
+                         for key in self._src}  # fmt: skip
         self._t = self._t.index_fill(0, idx, 0)
         self._captures = self._captures.index_fill(0, idx, 0)
         self._was_within = self._was_within.index_copy(0, idx, p["within"][sl])
@@ -360,7 +364,7 @@ class AUVTrackingEnv(EnvBase):
         within = self._respawn_captured(eta, geo)
         self._was_within = within
         self._prev_dist = geo["d_tgt"]
-        self._est = self.source.step(self._tgt["pos"], self._est, self._t, self.rng)
+        self._src = self.source.step(self._tgt["pos"], self._src, self._t, self.rng)
 
         term = torch.zeros(self.batch_size[0], dtype=torch.bool, device=self.device)
         if cfg.terminate_on_collision:

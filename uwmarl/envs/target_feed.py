@@ -6,8 +6,14 @@ The base station broadcasts an estimate of the target position to the AUVs:
 * ``noisy``: the true position plus fresh Gaussian noise (``sigma`` m per axis) every step.
 * ``localizer``: the localization stage (Sec II-D, Algorithm 1). Every ``refresh_every`` steps
   the shaft-rate field at the tracking-site seafloor sensors is computed from the true position,
-  corrupted with the noise of eq 16, and handed to an estimator ``readings -> xy``; the estimate
-  is held between refreshes (it goes stale while the target moves).
+  corrupted with the noise of eq 16, and handed to an estimator ``readings -> xy`` (a *fix*).
+  Between fixes a predictor (registry ``PREDICTORS``) says what the base station broadcasts:
+  ``hold`` keeps the last fix (it goes stale while the target moves; Algorithm 1 as written),
+  ``constant_velocity`` (beyond the paper) extrapolates it with the velocity of the last two
+  fixes, capped at ``predict_max_speed_mps``.
+
+A source's per-env state is a dict of (B, ...) tensors with at least ``est`` (B, 2), the
+broadcast estimate; the env keeps it like the target's motion state (partial resets copy rows).
 
 :class:`LocalizerSource` is generic (a field function, a noise function and an estimator); what
 fills it (the HED field table, eq 16, the grid-match or trained estimators) is stage 1 and lives in
@@ -42,17 +48,21 @@ NoiseFn = Callable[[Tensor, float, torch.Generator], Tensor]
 """``(E, eta, generator) -> noisy E`` (eq 16)."""
 
 
-class TargetSource:
-    """Base: the estimate is the truth. ``reset`` / ``step`` return (B, 2) estimates."""
+State = dict[str, Tensor]
+"""A source's per-env state: ``est`` (B, 2), the broadcast estimate, plus the source's own."""
 
-    def reset(self, true_xy: Tensor, generator: torch.Generator) -> Tensor:
-        return true_xy.clone()
+
+class TargetSource:
+    """Base: the estimate is the truth. ``reset`` / ``step`` return the new state."""
+
+    def reset(self, true_xy: Tensor, generator: torch.Generator) -> State:
+        return {"est": true_xy.clone()}
 
     def step(
-        self, true_xy: Tensor, estimate: Tensor, step_count: Tensor, generator: torch.Generator
-    ) -> Tensor:
-        """New estimate after a step; ``step_count`` (B,) steps since each env's reset."""
-        return true_xy.clone()
+        self, true_xy: Tensor, state: State, step_count: Tensor, generator: torch.Generator
+    ) -> State:
+        """State after a step; ``step_count`` (B,) steps since each env's reset."""
+        return {"est": true_xy.clone()}
 
 
 class TruthSource(TargetSource):
@@ -72,10 +82,30 @@ class NoisySource(TargetSource):
         return true_xy + self.sigma * noise
 
     def reset(self, true_xy, generator):
-        return self._noisy(true_xy, generator)
+        return {"est": self._noisy(true_xy, generator)}
 
-    def step(self, true_xy, estimate, step_count, generator):
-        return self._noisy(true_xy, generator)
+    def step(self, true_xy, state, step_count, generator):
+        return {"est": self._noisy(true_xy, generator)}
+
+
+# ----------------------------------------------------------------------------- predictors
+
+
+def hold(fix: Tensor, vel: Tensor, age_s: Tensor) -> Tensor:
+    """The last fix, as it is (Algorithm 1 as written)."""
+    return fix
+
+
+def constant_velocity(fix: Tensor, vel: Tensor, age_s: Tensor) -> Tensor:
+    """The last fix moved on at the velocity of the last two fixes for the fix's age."""
+    return fix + vel * age_s.unsqueeze(-1)
+
+
+#: ``source.localizer.predict`` -> ``(fix (B, 2) m, velocity (B, 2) m/s, age (B,) s) -> (B, 2)``
+PREDICTORS: dict[str, Callable[[Tensor, Tensor, Tensor], Tensor]] = {
+    "hold": hold,
+    "constant_velocity": constant_velocity,
+}
 
 
 class LocalizerSource(TargetSource):
@@ -86,7 +116,14 @@ class LocalizerSource(TargetSource):
         noise_fn: ``(E, eta, generator) -> E + G`` with G of eq 16.
         estimator: a :class:`TargetEstimator`.
         eta: relative noise level of eq 16.
-        refresh_every: recompute every k steps (per env, counted from its reset); held in between.
+        refresh_every: a new fix every k steps (per env, counted from its reset).
+        predict: a :data:`PREDICTORS` name: the broadcast estimate between fixes.
+        dt_s: the env's control period (the fixes' age in s).
+        max_speed_mps: cap on the fix velocity's norm (a gross fix or a respawned target must
+            not send the extrapolation across the site).
+
+    State: ``est`` (broadcast), ``fix`` (the last fix) and ``vel`` (the velocity between the
+    last two fixes; 0 until a second fix).
     """
 
     def __init__(
@@ -97,12 +134,18 @@ class LocalizerSource(TargetSource):
         *,
         eta: float,
         refresh_every: int,
+        predict: str = "hold",
+        dt_s: float = 0.2,
+        max_speed_mps: float = 2.0,
     ) -> None:
         self.field_fn = field_fn
         self.noise_fn = noise_fn
         self.estimator = estimator
         self.eta = eta
         self.k = refresh_every
+        self.predict = PREDICTORS[predict]
+        self.dt = dt_s
+        self.max_speed = max_speed_mps
 
     def readings(self, true_xy: Tensor, generator: torch.Generator) -> Tensor:
         """Noisy sensor readings complex128 (B, R, 3) for true positions (B, 2)."""
@@ -114,26 +157,33 @@ class LocalizerSource(TargetSource):
         return est.to(device=true_xy.device, dtype=true_xy.dtype)
 
     def reset(self, true_xy, generator):
-        return self._estimate(true_xy, generator)
+        fix = self._estimate(true_xy, generator)
+        return {"est": fix, "fix": fix.clone(), "vel": torch.zeros_like(fix)}
 
-    def step(self, true_xy, estimate, step_count, generator):
+    def step(self, true_xy, state, step_count, generator):
+        fix, vel = state["fix"], state["vel"]
         due = (step_count % self.k) == 0
-        if not bool(due.any()):
-            return estimate
-        return torch.where(due.unsqueeze(-1), self._estimate(true_xy, generator), estimate)
+        if bool(due.any()):
+            new = self._estimate(true_xy, generator)
+            v = (new - fix) / (self.k * self.dt)
+            v = v * (self.max_speed / v.norm(dim=-1, keepdim=True).clamp_min(self.max_speed))
+            d = due.unsqueeze(-1)
+            fix, vel = torch.where(d, new, fix), torch.where(d, v, vel)
+        age_s = (step_count % self.k).to(fix.dtype) * self.dt
+        return {"est": self.predict(fix, vel, age_s), "fix": fix, "vel": vel}
 
 
 
 
-def _localizer(src, *, site, diagonal_m: float, estimator=None, field_fn=None,
+def _localizer(src, *, site, diagonal_m: float, dt_s: float, estimator=None, field_fn=None,
                noise_fn=None) -> LocalizerSource:
     from uwmarl.fusion.sources import localizer_source  # stage 1: only when asked for
 
-    return localizer_source(src.localizer, site=site, diagonal_m=diagonal_m, estimator=estimator,
-                            field_fn=field_fn, noise_fn=noise_fn)  # fmt: skip
+    return localizer_source(src.localizer, site=site, diagonal_m=diagonal_m, dt_s=dt_s,
+                            estimator=estimator, field_fn=field_fn, noise_fn=noise_fn)  # fmt: skip
 
 
-#: ``source.kind`` -> ``(source config, *, site, diagonal_m, estimator, field_fn, noise_fn)
+#: ``source.kind`` -> ``(source config, *, site, diagonal_m, dt_s, estimator, field_fn, noise_fn)
 #: -> TargetSource``
 SOURCES: dict[str, Callable[..., TargetSource]] = {
     "truth": lambda src, **_: TruthSource(),
@@ -155,6 +205,8 @@ __all__ = [
     "LocalizerSource",
     "NoiseFn",
     "NoisySource",
+    "PREDICTORS",
+    "State",
     "TargetEstimator",
     "TargetSource",
     "TruthSource",

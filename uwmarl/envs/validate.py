@@ -10,7 +10,7 @@ import math
 from uwmarl.envs.config import EnvConfig
 from uwmarl.envs.reward import EXPLORATION_MODES, REWARD_VARIANTS
 from uwmarl.envs.scenario import layout_margin_m
-from uwmarl.envs.target_feed import SOURCES, estimator_names
+from uwmarl.envs.target_feed import PREDICTORS, SOURCES, estimator_names
 from uwmarl.envs.target_motion import TARGET_MOTIONS
 from uwmarl.utils import ConfigError
 
@@ -204,5 +204,7 @@ def validate_env_config(
         _nonneg("source.localizer.noise_eta", loc.noise_eta)
         _nonneg("source.localizer.noise_floor_v_per_m", loc.noise_floor_v_per_m)
         _positive("source.localizer.grid_step_m", loc.grid_step_m)
+        _one_of("source.localizer.predict", loc.predict, PREDICTORS)
+        _positive("source.localizer.predict_max_speed_mps", loc.predict_max_speed_mps)
         if not estimator_given:
             _one_of("source.localizer.estimator", loc.estimator, estimator_names())

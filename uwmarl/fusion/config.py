@@ -21,7 +21,11 @@ class PipelineConfig:
     localizer_n_train: int | None = 50_000
     """Training positions of the localizer run (``None``: ``data.n_train``)."""
     refresh_every: int = 1
-    """Env steps between localizer estimates (the estimate is held in between)."""
+    """Env steps between localizer fixes (what is broadcast in between: ``predict``)."""
+    predict: str = "hold"
+    """Between fixes, in training and every fused evaluation (the tracker's too):
+    ``hold`` (the last fix, Algorithm 1 as written) or ``constant_velocity`` (beyond the paper:
+    extrapolated with the last two fixes' velocity; ``env.source.localizer.predict``)."""
     extra_refresh: list[int] = field(default_factory=lambda: [5, 10])
     """More refresh intervals to evaluate the fused policy and the tracker at (variants
     ``fused_r<k>`` / ``heuristic_fused_r<k>``; ``[]``: none)."""

@@ -16,9 +16,11 @@ Every function takes config objects (dataclasses), never a ``DictConfig``, and t
 from __future__ import annotations
 
 import dataclasses
+import functools
 from pathlib import Path
 
 from uwmarl.envs.config import EnvConfig, LocalizerFeedConfig, SourceConfig
+from uwmarl.envs.target_feed import PREDICTORS
 from uwmarl.fusion.config import TRAIN_SOURCES
 from uwmarl.utils import ConfigError
 from uwmarl.utils.io import atomic_write_bytes, atomic_write_json, atomic_write_text, json_safe
@@ -42,6 +44,8 @@ def variants(pipe) -> tuple[tuple[str, str, str], ...]:
 
 def check_pipeline(pipe) -> None:
     """One-line errors for the settings the schema's ranges do not cover."""
+    if pipe.predict not in PREDICTORS:
+        raise ConfigError(f"pipeline.predict={pipe.predict!r}; choose from {list(PREDICTORS)}")
     if pipe.train_source not in TRAIN_SOURCES:
         raise ConfigError(f"pipeline.train_source={pipe.train_source!r}; choose from "
                           f"{list(TRAIN_SOURCES)}")  # fmt: skip
@@ -96,13 +100,14 @@ def check_sites(base: EnvConfig, data) -> EnvConfig:
 
 
 def fused_env_config(base: EnvConfig, data, physics, *, refresh_every: int,
-                     checkpoint: str) -> EnvConfig:
+                     checkpoint: str, predict: str = "hold") -> EnvConfig:
     """``base`` with the target source of Algorithm 1: the trained localizer on the data's
-    sensors, earth model and noise."""
+    sensors, earth model and noise, a fix every ``refresh_every`` steps, ``predict`` between."""
     loc = LocalizerFeedConfig(
         physics=physics, n_lines=data.n_lines, sensors_per_line=data.sensors_per_line,
         noise_eta=data.noise_eta, noise_floor_v_per_m=data.noise_floor_v_per_m,
         refresh_every=refresh_every, estimator="trained", checkpoint=checkpoint,
+        predict=predict,
     )  # fmt: skip
     return dataclasses.replace(base, source=SourceConfig(kind="localizer", localizer=loc))
 
@@ -135,21 +140,21 @@ def run_fusion(*, pipe, suite, loc, data, physics, algorithm, env, train, evalua
         check_sites(env, data)
     loc_ckpt, loc_metrics = train_localizer(pipe, loc, data, physics, seed=seed,
                                             out=out / "localizer", device=device)  # fmt: skip
-    configs = {"fused": fused_env_config(eval_env, data, physics, refresh_every=pipe.refresh_every,
-                                         checkpoint=loc_ckpt)}  # checks the sensors first
+    fused = functools.partial(fused_env_config, data=data, physics=physics,
+                              checkpoint=loc_ckpt, predict=pipe.predict)  # fmt: skip
+    configs = {"fused": fused(eval_env, refresh_every=pipe.refresh_every)}  # checks the sensors
     configs["truth"] = dataclasses.replace(configs["fused"], source=eval_env.source)
     for k in pipe.extra_refresh:
-        configs[f"fused_r{k}"] = fused_env_config(eval_env, data, physics, refresh_every=k,
-                                                  checkpoint=loc_ckpt)  # fmt: skip
+        configs[f"fused_r{k}"] = fused(eval_env, refresh_every=k)
     if pipe.train_source == "localizer":  # Algorithm 1: the estimate feeds training too
-        env = fused_env_config(env, data, physics, refresh_every=pipe.train_refresh_every,
-                               checkpoint=loc_ckpt)  # fmt: skip
+        env = fused(env, refresh_every=pipe.train_refresh_every)
     pol_ckpt = train_policy(pipe, algorithm, env, train, evaluation, seed=seed,
                             out=out / "policy", device=device)  # fmt: skip
     policies = {"pol": checkpoint_policy_under_test(pol_ckpt, device=device)}
     policies["heuristic"] = reference_policy_under_test("heuristic", policies["pol"].n_agents)
     metrics = {"localizer_checkpoint": loc_ckpt, "policy_checkpoint": pol_ckpt,
                "refresh_every": pipe.refresh_every, "train_source": pipe.train_source,
+               "predict": pipe.predict,
                **({"train_refresh_every": pipe.train_refresh_every}
                   if pipe.train_source == "localizer" else {}),
                **{f"localizer/{k}": loc_metrics[k] for k in LOCALIZER_KEYS
@@ -179,9 +184,11 @@ def run_fusion(*, pipe, suite, loc, data, physics, algorithm, env, train, evalua
 def _source_label(source: str, pipe) -> str:
     if source == "truth":
         return "truth"
+    how = "" if pipe.predict == "hold" else f", {pipe.predict.replace('_', ' ')}"
     if source == "fused":
-        return "localizer" if not pipe.extra_refresh else f"localizer, refresh {pipe.refresh_every}"
-    return f"localizer, refresh {source.removeprefix('fused_r')}"
+        k = "" if not pipe.extra_refresh else f", refresh {pipe.refresh_every}"
+        return f"localizer{k}{how}"
+    return f"localizer, refresh {source.removeprefix('fused_r')}{how}"
 
 
 def write_fig8(rollout_scene, out: Path, *, label: str, dt_s: float) -> None:

@@ -129,13 +129,15 @@ def eq16_noise_fn(floor_v_per_m: float = 0.0) -> NoiseFn:
     return noise
 
 
-def localizer_source(loc, *, site, diagonal_m: float, estimator: TargetEstimator | None = None,
+def localizer_source(loc, *, site, diagonal_m: float, dt_s: float = 0.2,
+                     estimator: TargetEstimator | None = None,
                      field_fn: FieldFn | None = None,
                      noise_fn: NoiseFn | None = None) -> LocalizerSource:
     """The ``localizer`` position source of an env config's ``source.localizer`` node ``loc``
     on the site ``site`` = (x0, x1, y0, y1) m whose diagonal is ``diagonal_m``; ``estimator`` /
-    ``field_fn`` / ``noise_fn`` replace the configured ones (tests, custom localizers). The
-    source's ``sensors_xyz`` is the (R, 3) sensor layout."""
+    ``field_fn`` / ``noise_fn`` replace the configured ones (tests, custom localizers); ``dt_s``
+    is the env's control period (the predictor's clock). The source's ``sensors_xyz`` is the
+    (R, 3) sensor layout."""
     ph = loc.physics
     site = tuple(float(v) for v in site)
     sensors = tracking_sensors(site, loc.n_lines, loc.sensors_per_line, ph.depth_m[1])
@@ -148,7 +150,8 @@ def localizer_source(loc, *, site, diagonal_m: float, estimator: TargetEstimator
                                physics=ph)  # fmt: skip
         estimator = ESTIMATORS[loc.estimator](ctx)
     source = LocalizerSource(field_fn, noise_fn, estimator, eta=loc.noise_eta,
-                             refresh_every=loc.refresh_every)  # fmt: skip
+                             refresh_every=loc.refresh_every, predict=loc.predict, dt_s=dt_s,
+                             max_speed_mps=loc.predict_max_speed_mps)  # fmt: skip
     source.sensors_xyz = sensors
     return source
 
