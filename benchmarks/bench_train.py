@@ -17,6 +17,7 @@ envs with random starts, the MASAC learner of ``conf/algorithm/masac.yaml``,
 timing collection (env + policy) and learning (buffer + gradient updates) separately.
 
     python benchmarks/bench_train.py                     # update rates at 1 and 2 threads
+    python benchmarks/bench_train.py --hidden 128        # the same with 128-unit networks
     python benchmarks/bench_train.py --profile           # where the stock update's time goes
     python benchmarks/bench_train.py --loop --threads 2 --updates-per-frame 0.03
 """
@@ -101,8 +102,10 @@ def stock_masac(*, obs_dim: int, spec, n_agents: int, hidden: int, batch_size: i
     return update, buffer
 
 
-def update_rates(threads_list: list[int], rounds: int, n_updates: int) -> None:
-    """Updates/s of the stock composition, the project's learner and its fast update."""
+def update_rates(threads_list: list[int], rounds: int, n_updates: int,
+                 hidden: int | None = None) -> None:
+    """Updates/s of the stock composition, the project's learner and its fast update, with
+    ``hidden`` units per layer (default: Table I's 256) in every network of all three."""
     from uwmarl.envs import AUVTrackingEnv, EnvConfig
     from uwmarl.rl.checkpoint import spec_sizes
     from uwmarl.rl.config import AlgorithmConfig
@@ -112,6 +115,8 @@ def update_rates(threads_list: list[int], rounds: int, n_updates: int) -> None:
     obs_dim, spec = spec_sizes(env)
     n = env.n_agents
     params = AlgorithmConfig(alpha_auto=True)
+    if hidden is not None:
+        params.hidden = hidden
     data = _transitions(20_000, n, obs_dim, spec.shape[-1])
     learners = {}
     torch.manual_seed(0)
@@ -192,6 +197,8 @@ def main() -> None:
     ap.add_argument("--threads-list", type=int, nargs="+", default=[1, 2])
     ap.add_argument("--rounds", type=int, default=5)
     ap.add_argument("--updates", type=int, default=40)
+    ap.add_argument("--hidden", type=int, default=None,
+                    help="units per hidden layer of every network (default 256, Table I)")
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--num-envs", type=int, default=16)
     ap.add_argument("--steps-per-batch", type=int, default=50)
@@ -202,7 +209,7 @@ def main() -> None:
         profile_stock(args.updates)
         return
     if not args.loop:
-        update_rates(args.threads_list, args.rounds, args.updates)
+        update_rates(args.threads_list, args.rounds, args.updates, args.hidden)
         return
     torch.set_num_threads(args.threads)
     torch.manual_seed(0)
