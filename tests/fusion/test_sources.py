@@ -97,6 +97,7 @@ def test_predictors_on_a_straight_run(k):
     g = torch.Generator().manual_seed(0)
     srcs = {p: _exact_source(p, k) for p in ("hold", "constant_velocity")}
     state = {p: s.reset(x0, g) for p, s in srcs.items()}
+    assert all(set(state[p]) == set(srcs[p].state_keys) for p in srcs)  # what the env allocates
     for t in range(1, 4 * k + 1):
         true = x0 + v * 0.2 * t
         count = torch.full((2,), t)

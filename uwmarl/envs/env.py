@@ -140,7 +140,7 @@ class AUVTrackingEnv(EnvBase):
             "goal": z(b, 2, device=dev),
             "wp": z(b, dtype=torch.long, device=dev),
         }
-        self._src: dict[str, torch.Tensor] | None = None  # the position source's state
+        self._src = {key: z(b, 2, device=dev) for key in self.source.state_keys}
         self._t = z(b, dtype=torch.long, device=dev)
         self._captures = z(b, dtype=torch.long, device=dev)
         self._was_within = z(b, dtype=torch.bool, device=dev)
@@ -294,11 +294,8 @@ class AUVTrackingEnv(EnvBase):
         self._eta = self._eta.index_copy(0, idx, p["eta"][sl])
         self._nu = self._nu.index_fill(0, idx, 0.0)
         self._tgt = {key: self._tgt[key].index_copy(0, idx, p["tgt"][key][sl]) for key in self._tgt}
-        if self._src is None:  # the first reset is a full one: the source's own state keys
-            self._src = {key: v[sl].clone() for key, v in p["src"].items()}
-        else:
-            self._src = {key: self._src[key].index_copy(0, idx, p["src"][key][sl])
-                         for key in self._src}  # fmt: skip
+        self._src = {key: self._src[key].index_copy(0, idx, p["src"][key][sl])
+                     for key in self._src}  # fmt: skip
         self._t = self._t.index_fill(0, idx, 0)
         self._captures = self._captures.index_fill(0, idx, 0)
         self._was_within = self._was_within.index_copy(0, idx, p["within"][sl])

@@ -53,7 +53,10 @@ State = dict[str, Tensor]
 
 
 class TargetSource:
-    """Base: the estimate is the truth. ``reset`` / ``step`` return the new state."""
+    """Base: the estimate is the truth. ``reset`` / ``step`` return the new state, whose keys
+    are ``state_keys`` (each (B, 2))."""
+
+    state_keys: tuple[str, ...] = ("est",)
 
     def reset(self, true_xy: Tensor, generator: torch.Generator) -> State:
         return {"est": true_xy.clone()}
@@ -125,6 +128,8 @@ class LocalizerSource(TargetSource):
     State: ``est`` (broadcast), ``fix`` (the last fix) and ``vel`` (the velocity between the
     last two fixes; 0 until a second fix).
     """
+
+    state_keys = ("est", "fix", "vel")
 
     def __init__(
         self,
