@@ -139,9 +139,9 @@ class LocalizerSource(TargetSource):
         *,
         eta: float,
         refresh_every: int,
-        predict: str = "hold",
-        dt_s: float = 0.2,
-        max_speed_mps: float = 2.0,
+        predict: str,
+        dt_s: float,
+        max_speed_mps: float,
     ) -> None:
         self.field_fn = field_fn
         self.noise_fn = noise_fn

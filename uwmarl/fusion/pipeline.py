@@ -100,7 +100,7 @@ def check_sites(base: EnvConfig, data) -> EnvConfig:
 
 
 def fused_env_config(base: EnvConfig, data, physics, *, refresh_every: int,
-                     checkpoint: str, predict: str = "hold") -> EnvConfig:
+                     checkpoint: str, predict: str) -> EnvConfig:
     """``base`` with the target source of Algorithm 1: the trained localizer on the data's
     sensors, earth model and noise, a fix every ``refresh_every`` steps, ``predict`` between."""
     loc = LocalizerFeedConfig(

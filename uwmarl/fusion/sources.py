@@ -129,7 +129,7 @@ def eq16_noise_fn(floor_v_per_m: float = 0.0) -> NoiseFn:
     return noise
 
 
-def localizer_source(loc, *, site, diagonal_m: float, dt_s: float = 0.2,
+def localizer_source(loc, *, site, diagonal_m: float, dt_s: float,
                      estimator: TargetEstimator | None = None,
                      field_fn: FieldFn | None = None,
                      noise_fn: NoiseFn | None = None) -> LocalizerSource:
