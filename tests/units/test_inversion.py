@@ -244,7 +244,8 @@ def test_earth_bound_is_above_the_dipole_bound_and_step_independent(make_plan):
     """With the source depth, water depth and seabed conductivity unknown too, the position bound
     can only grow (more unknowns, same data), grows measurably, and does not depend on the
     central-difference steps (halving them moves it by < 1 %)."""
-    from uwmarl.localization.experiment import EARTH_STEPS, earth_table
+    from uwmarl.localization.earth import EARTH_PARAMS
+    from uwmarl.localization.experiment import earth_table
     from uwmarl.localization.inversion import DipoleBasis, crlb_rmse_dipole, crlb_rmse_earth
 
     plan = make_plan(None)
@@ -252,6 +253,7 @@ def test_earth_bound_is_above_the_dipole_bound_and_step_independent(make_plan):
     table, true, moment, heading, _ = _dipole_problem(spec, 40, 7, 0.0)
     earth = {"source_depth_m": spec.source_depth_m, "water_depth_m": spec.depth_m[1],
              "log_seabed_s_per_m": float(torch.log(torch.tensor(spec.conductivity_s_per_m[2])))}
+    steps = {name: p.step for name, p in EARTH_PARAMS.items()}
 
     def make(e):
         return earth_table(plan, e)
@@ -259,9 +261,9 @@ def test_earth_bound_is_above_the_dipole_bound_and_step_independent(make_plan):
     assert torch.equal(make(earth)(true), table(true))  # the nominal earth is the plan's table
     dipole = crlb_rmse_dipole(DipoleBasis(table), true, moment, heading, eta=0.1,
                               floor_v_per_m=0.0)  # fmt: skip
-    full = crlb_rmse_earth(make, earth, EARTH_STEPS, true, moment, heading, eta=0.1,
+    full = crlb_rmse_earth(make, earth, steps, true, moment, heading, eta=0.1,
                            floor_v_per_m=0.0)  # fmt: skip
-    half = crlb_rmse_earth(make, earth, {k: v / 2 for k, v in EARTH_STEPS.items()}, true,
+    half = crlb_rmse_earth(make, earth, {k: v / 2 for k, v in steps.items()}, true,
                            moment, heading, eta=0.1, floor_v_per_m=0.0)  # fmt: skip
     assert (full >= dipole * (1 - 1e-9)).all() and (full > 1.05 * dipole).any()
     torch.testing.assert_close(half, full, rtol=1e-2, atol=0.0)

@@ -148,21 +148,13 @@ class LocalizerConfig:
 register("localizer", LocalizerConfig)
 
 
-#: The earth parameters the dipole refinement can estimate (``refine_<key>_nodes`` over
-#: ``refine_<key>_range_<unit>``): key -> (the field-table parameter they set, the range key,
-#: its unit, log-spaced nodes).
-EARTH_SEARCH = {
-    "seabed": ("log_seabed_s_per_m", "refine_seabed_range_s_per_m", "S/m", True),
-    "water_depth": ("water_depth_m", "refine_water_depth_range_m", "m", False),
-    "source_depth": ("source_depth_m", "refine_source_depth_range_m", "m", False),
-}
-
-
 def validate_localizer(loc: LocalizerConfig) -> None:
     """The checks of a ``localizer`` node beyond its ranges (one-line ConfigErrors)."""
+    from uwmarl.localization.earth import EARTH_PARAMS
     from uwmarl.utils.errors import ConfigError
 
-    for key, (_, range_key, unit, _) in EARTH_SEARCH.items():
+    for p in EARTH_PARAMS.values():
+        key, range_key, unit = p.refine, p.range_key, p.unit
         nodes, lo_hi = getattr(loc, f"refine_{key}_nodes"), list(getattr(loc, range_key))
         if nodes == 0:
             continue

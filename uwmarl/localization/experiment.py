@@ -18,7 +18,7 @@ import torch
 from torch import nn
 
 from uwmarl.localization.checkpoint import checkpoint_meta, physics_mismatch, read_localizer
-from uwmarl.localization.config import EARTH_SEARCH, LocalizerConfig
+from uwmarl.localization.config import LocalizerConfig
 from uwmarl.localization.dataset import (
     DatasetSpec,
     check_noise,
@@ -27,6 +27,7 @@ from uwmarl.localization.dataset import (
     noisy_field,
     stream_seed,
 )
+from uwmarl.localization.earth import EARTH_PARAMS, EarthModel, with_earth
 from uwmarl.localization.evaluate import (
     classification_metrics,
     error_stats,
@@ -147,14 +148,14 @@ class EvalOptions:
         default_factory=lambda: tuple(LocalizerConfig().refine_source_depth_range_m))
 
     def earth_axes(self) -> dict[str, torch.Tensor]:
-        """The estimated earth parameters (:data:`EARTH_STEPS` names) and their nodes."""
+        """The estimated earth parameters (:data:`EARTH_PARAMS` names) and their nodes."""
         axes = {}
-        for key, (name, range_key, _, log) in EARTH_SEARCH.items():
-            n = getattr(self, f"refine_{key}_nodes")
+        for p in EARTH_PARAMS.values():
+            n = getattr(self, f"refine_{p.refine}_nodes")
             if n:
-                lo, hi = getattr(self, range_key)
-                lo, hi = (math.log(lo), math.log(hi)) if log else (lo, hi)
-                axes[name] = torch.linspace(lo, hi, n, dtype=torch.float64)
+                lo, hi = getattr(self, p.range_key)
+                lo, hi = (math.log(lo), math.log(hi)) if p.log else (lo, hi)
+                axes[p.name] = torch.linspace(lo, hi, n, dtype=torch.float64)
         return axes
 
     def check(self, plan: DataPlan) -> None:
@@ -184,8 +185,8 @@ class EvalOptions:
         opts = {f.name: getattr(loc, f.name) for f in fields(cls)}
         depths = opts["refine_source_depths"]
         opts["refine_source_depths"] = None if depths is None else tuple(float(v) for v in depths)
-        for _, range_key, _, _ in EARTH_SEARCH.values():
-            opts[range_key] = tuple(float(v) for v in opts[range_key])
+        for p in EARTH_PARAMS.values():
+            opts[p.range_key] = tuple(float(v) for v in opts[p.range_key])
         return cls(**opts)
 
 
@@ -355,34 +356,28 @@ def nominal_table(plan: DataPlan, source_depth_m: float | None = None):
                       conductivity=s.conductivity_s_per_m)
 
 
-#: The earth parameters a bound may treat as unknown (the data option randomises them), with the
-#: central-difference step of each (m, m, ln(S/m)).
-EARTH_STEPS = {"source_depth_m": 0.05, "water_depth_m": 0.05, "log_seabed_s_per_m": 0.01}
+def nominal_earth(plan: DataPlan) -> EarthModel:
+    """The earth model of ``plan``'s nominal physics."""
+    s = plan.spec
+    return tuple(s.depth_m), tuple(s.conductivity_s_per_m), s.source_depth_m
 
 
 def unknown_earth(plan: DataPlan) -> tuple[dict[str, float], dict[str, float]]:
     """The nominal values of the earth parameters ``plan``'s data randomise, and their steps."""
-    s = plan.spec
-    ranges = {"source_depth_m": s.source_depth_range_m, "water_depth_m": s.water_depth_range_m,
-              "log_seabed_s_per_m": s.seabed_conductivity_range_s_per_m}  # fmt: skip
-    nominal = {"source_depth_m": s.source_depth_m, "water_depth_m": s.depth_m[1],
-               "log_seabed_s_per_m": math.log(s.conductivity_s_per_m[2])}  # fmt: skip
-    keys = [k for k, r in ranges.items() if r is not None]
-    return {k: nominal[k] for k in keys}, {k: EARTH_STEPS[k] for k in keys}
+    nominal = nominal_earth(plan)
+    unknown = [p for p in EARTH_PARAMS.values() if getattr(plan.spec, p.data_range) is not None]
+    return {p.name: p.get(nominal) for p in unknown}, {p.name: p.step for p in unknown}
 
 
 def earth_table(plan: DataPlan, earth: dict[str, float]):
     """The forward table of the nominal earth with the parameters in ``earth`` replaced (keys of
-    :data:`EARTH_STEPS`); the seafloor sensors move with the water depth, as in the data."""
+    :data:`EARTH_PARAMS`); the seafloor sensors move with the water depth, as in the data."""
     from uwmarl.physics import FieldTable
 
+    depth, cond, src = with_earth(nominal_earth(plan), earth)
     s = plan.spec
-    depth, cond = list(s.depth_m), list(s.conductivity_s_per_m)
-    depth[1] = earth.get("water_depth_m", depth[1])
-    cond[2] = math.exp(earth.get("log_seabed_s_per_m", math.log(cond[2])))
-    return FieldTable(s.sensors(seafloor_m=depth[1]),
-                      source_depth=earth.get("source_depth_m", s.source_depth_m), freq=s.freq_hz,
-                      depth=tuple(depth), conductivity=tuple(cond))  # fmt: skip
+    return FieldTable(s.sensors(seafloor_m=depth[1]), source_depth=src, freq=s.freq_hz,
+                      depth=tuple(depth), conductivity=tuple(cond))
 
 
 def evaluate_model(
@@ -530,12 +525,9 @@ def _refined_dipole(table, test, idx: slice, d, w, starts, plan: DataPlan, e: Ev
     if axes:
         s_hat = torch.stack([f[3] for f in fits])[pick, ar]  # (n, P)
         true = _true_earth(plan, test)
-        metric = {"log_seabed_s_per_m": "seabed_log_err_median",
-                  "water_depth_m": "water_depth_err_m_median",
-                  "source_depth_m": "source_depth_err_m_median"}  # fmt: skip
         for k, name in enumerate(axes):
             err = (s_hat[:, k] - true[name][idx]).abs().median()
-            out[f"refined_dipole/{metric[name]}"] = float(err)
+            out[f"refined_dipole/{EARTH_PARAMS[name].metric}"] = float(err)
     dh = torch.remainder(h - test["heading"][idx] + math.pi, 2 * math.pi) - math.pi
     out["refined_dipole/heading_err_deg_median"] = float(dh.abs().median()) * 180 / math.pi
     rel = (m / test["moment"][idx] - 1).abs()
@@ -549,14 +541,13 @@ def _refined_dipole(table, test, idx: slice, d, w, starts, plan: DataPlan, e: Ev
         out["crlb_earth/n_unknown"] = float(len(steps))
     if e.refine_source_depths:
         true_z = _true_earth(plan, test)["source_depth_m"][idx]
-        out["refined_dipole/source_depth_err_m_median"] = float((z_hat - true_z).abs().median())
+        metric = EARTH_PARAMS["source_depth_m"].metric
+        out[f"refined_dipole/{metric}"] = float((z_hat - true_z).abs().median())
     return out
 
 
 def _true_earth(plan: DataPlan, test: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
-    """Each test sample's true earth parameters (:data:`EARTH_STEPS` names), from its model."""
+    """Each test sample's true earth parameters (:data:`EARTH_PARAMS` names), from its model."""
     models = plan.spec.earth_models(plan.seed, "test")
-    per_model = {"log_seabed_s_per_m": [math.log(mdl[1][2]) for mdl in models],
-                 "water_depth_m": [mdl[0][1] for mdl in models],
-                 "source_depth_m": [mdl[2] for mdl in models]}  # fmt: skip
-    return {k: torch.tensor(v, dtype=torch.float64)[test["earth"]] for k, v in per_model.items()}
+    return {name: torch.tensor([p.get(m) for m in models], dtype=torch.float64)[test["earth"]]
+            for name, p in EARTH_PARAMS.items()}
