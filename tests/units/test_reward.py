@@ -32,6 +32,23 @@ def test_indicator_variant_has_no_offsets():
     assert rt.tolist() == [0.0, 1000.0, 1000.0]
 
 
+def test_offset_free_variant_is_eq21_22_less_their_far_field_value():
+    d = T([10.0, 2.5, 2.4, 1.5, 1.4, 1.0, 0.75, 0.5, 0.0])
+    for fn, limit in ((reward.collision_reward, 1.5), (reward.tracking_reward, 2.5)):
+        paper, free = fn(d, limit), fn(d, limit, variant="offset_free")
+        far = fn(T([1e6]), limit)  # the constant the paper's term pays far from everything
+        assert free.tolist() == (paper - far).tolist()
+    ra = reward.collision_reward(d, 1.5, variant="offset_free")
+    rt = reward.tracking_reward(d, 2.5, variant="offset_free", max_ratio=4.0)
+    assert ra.tolist() == [0.0, 0.0, 0.0, 0.0, -500.0, -500.0, -500.0, -1000.0, -4500.0]
+    assert rt.tolist() == [0.0, 0.0, 1000.0, 1000.0, 1000.0, 2000.0, 3000.0, 3000.0, 3000.0]
+    # just inside the limits it equals the indicator variant; outside both are 0
+    for fn, x, limit in ((reward.collision_reward, T([1.49, 3.0]), 1.5),
+                         (reward.tracking_reward, T([2.49, 3.0]), 2.5)):  # fmt: skip
+        assert fn(x, limit, variant="offset_free").tolist() == fn(
+            x, limit, variant="indicator").tolist()
+
+
 def test_exploration_reward_eq23():
     r = reward.exploration_reward(T([5.0, 5.0, 5.0]), T([4.0, 6.0, 5.0]))
     assert r.tolist() == [2.0, -2.0, 0.0]

@@ -99,7 +99,9 @@ class RewardConfig:
     """Reward of eqs 21-25 (Table I weights)."""
 
     variant: str = "paper"
-    """``paper`` (ceil terms of eqs 21-22) or ``indicator`` (penalty / bonus only inside range)."""
+    """``paper`` (ceil terms of eqs 21-22), ``indicator`` (a flat penalty / bonus only inside
+    range) or ``offset_free`` (the ceil terms less their far-field value: 0 outside, graded
+    inside); ``uwmarl.envs.reward.VARIANTS``."""
     eps_a: float = 1.0
     """Weight eps_A of collision avoidance r_A (eq 25)."""
     eps_t: float = 1.0

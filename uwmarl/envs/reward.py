@@ -8,9 +8,12 @@
 * eq 22 ``r_T = 1000 ceil(l_max / l_T)``: a constant +1000 per step far from the target, 2000 inside
   the target distance, more as l_T -> 0.
 
-Both ceil terms blow up as l -> 0, so the ratio is capped at ``max_ratio``. The ``indicator``
-variant removes the constant offsets: ``r_A = -500 [min l < l_safe]`` and
-``r_T = 1000 [l_T <= l_max]``.
+Both ceil terms blow up as l -> 0, so the ratio is capped at ``max_ratio``. Two variants remove
+the constant offsets (``VARIANTS``): ``indicator`` keeps only whether the distance is inside,
+``r_A = -500 [min l < l_safe]`` and ``r_T = 1000 [l_T <= l_max]``; ``offset_free`` keeps the
+ceil's steps and subtracts the far-field 1, ``r_A = -500 (ceil(l_safe / min l) - 1)`` and
+``r_T = 1000 (ceil(l_max / l_T) - 1)``: 0 outside, the same as ``indicator`` just inside, and
+graded closer in (eqs 21-22 less their values far from everything).
 Eq 23 rewards approach (+2), penalises retreat (-2) and gives 0 when the distance is unchanged (the
 paper leaves that case open). Eq 24 is the shared ``r_C = lambda_2``; eq 25 the weighted sum.
 """
@@ -20,7 +23,6 @@ from __future__ import annotations
 import torch
 from torch import Tensor
 
-REWARD_VARIANTS = ("paper", "indicator")
 EXPLORATION_MODES = ("sign", "progress")
 
 
@@ -28,6 +30,16 @@ def _capped_ceil_ratio(limit_m: float, dist_m: Tensor, max_ratio: float) -> Tens
     """ceil(limit / dist) with the ratio capped at ``max_ratio`` (dist -> 0 stays finite)."""
     ratio = limit_m / dist_m.clamp_min(limit_m / max_ratio)
     return torch.ceil(ratio.clamp(max=max_ratio))
+
+
+#: the magnitude of eqs 21-22 per unit of their scale, by ``reward.variant``:
+#: ``(capped ceil ratio, inside flag) -> magnitude`` (the flag: closer than the limit)
+VARIANTS = {
+    "paper": lambda ratio, inside: ratio,
+    "indicator": lambda ratio, inside: inside.to(ratio.dtype),
+    "offset_free": lambda ratio, inside: ratio - 1.0,
+}
+REWARD_VARIANTS = tuple(VARIANTS)
 
 
 def collision_reward(
@@ -39,9 +51,8 @@ def collision_reward(
     variant: str = "paper",
 ) -> Tensor:
     """Eq 21. ``min_dist_m`` (...): distance of each AUV to its nearest obstacle / team-mate (m)."""
-    if variant == "indicator":
-        return -scale * (min_dist_m < safe_distance_m).to(min_dist_m.dtype)
-    return -scale * _capped_ceil_ratio(safe_distance_m, min_dist_m, max_ratio)
+    ratio = _capped_ceil_ratio(safe_distance_m, min_dist_m, max_ratio)
+    return -scale * VARIANTS[variant](ratio, min_dist_m < safe_distance_m)
 
 
 def tracking_reward(
@@ -53,9 +64,8 @@ def tracking_reward(
     variant: str = "paper",
 ) -> Tensor:
     """Eq 22. ``target_dist_m`` (...): distance of each AUV to the target (m)."""
-    if variant == "indicator":
-        return scale * (target_dist_m <= target_distance_m).to(target_dist_m.dtype)
-    return scale * _capped_ceil_ratio(target_distance_m, target_dist_m, max_ratio)
+    ratio = _capped_ceil_ratio(target_distance_m, target_dist_m, max_ratio)
+    return scale * VARIANTS[variant](ratio, target_dist_m <= target_distance_m)
 
 
 def exploration_reward(
