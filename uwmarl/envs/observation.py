@@ -46,6 +46,8 @@ def geometry(sim: dict, scene: Scene, sonar_cfg) -> dict[str, torch.Tensor]:
         min_mate = torch.full(xy.shape[:-1], scene.diagonal, device=xy.device)
     min_obs = d_obs.amin(-1) if scene.n_obstacles else torch.full_like(min_mate, scene.diagonal)
     d_tgt = (xy - sim["tgt_pos"].unsqueeze(-2)).norm(dim=-1)  # (b, N)
+    # distance of each AUV's centre to the nearest site wall (negative outside the site)
+    min_wall = torch.minimum(xy - scene.bounds[0], scene.bounds[1] - xy).amin(-1)  # (b, N)
     s = sonar_cfg
     # EM (eq 6) decreases monotonically with range, so EM >= 0 <=> d <= R_det, where R_det is
     # solved from eq 6 once per scene (tests check the equivalence).
@@ -54,8 +56,9 @@ def geometry(sim: dict, scene: Scene, sonar_cfg) -> dict[str, torch.Tensor]:
                             noise_db=scene.noise_db, directivity_db=s.directivity_index_db)
     adj = graph.link_adjacency(snr, s.detection_threshold_db)
     lam2 = graph.algebraic_connectivity(graph.laplacian(adj))
-    return {"d_obs": d_obs, "min_obs": min_obs, "min_mate": min_mate, "d_tgt": d_tgt,
-            "d_auv": d_auv, "detected": detected, "adj": adj, "lambda2": lam2}  # fmt: skip
+    return {"d_obs": d_obs, "min_obs": min_obs, "min_mate": min_mate, "min_wall": min_wall,
+            "d_tgt": d_tgt, "d_auv": d_auv, "detected": detected, "adj": adj,
+            "lambda2": lam2}  # fmt: skip
 
 
 def observation(sim: dict, geo: dict, scene: Scene, *, near_m: float, radius_m: float):
