@@ -7,7 +7,7 @@ defaults:
   - env@pipeline_eval_env: paper
   - config
   - suite: default
-  - recipe: scratch_v2
+  - recipe: scratch_v3
   - override data: tracking50m
   - override physics: shallow20m
   - override env: train
@@ -15,3 +15,7 @@ defaults:
 # the tracking-site localizer recipe measured in README (Stage 1b: dense softmax head)
 localizer:
   head: dense
+# beyond the paper (README "Extrapolated fixes"): between two fixes the base station broadcasts
+# the last fix moved on at the last two fixes' velocity, in training and every fused evaluation
+pipeline:
+  predict: constant_velocity

@@ -31,8 +31,11 @@ def test_pipeline_quick_writes_fused_metrics(tmp_path):
     for f in ("checkpoint.pt", "run.json", "history.json", "metrics.json"):
         assert (pol / f).is_file(), f
     assert list((pol / "tb").rglob("events.out.tfevents*"))
-    assert "| table1 | masac (localizer, refresh 1) |" in (tmp_path / "suite.md").read_text()
+    # make run's default: fixes extrapolated between refreshes (pipeline.predict)
+    assert "| table1 | masac (localizer, refresh 1, constant velocity) |" in (
+        tmp_path / "suite.md").read_text()
     assert "fused_r10/table1/track_ratio" in m and m["train_source"] == "localizer"
+    assert m["predict"] == "constant_velocity"
     assert (tmp_path / "trajectory.png").stat().st_size > 1000
     from uwmarl.envs.render import load_episode
 

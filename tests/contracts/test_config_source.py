@@ -60,9 +60,8 @@ DELIBERATE: dict[str, dict[str, str]] = {
         "env.reward.collision_scale": "recipe=scratch",
         "algorithm.reward_scale": "recipe=scratch",
         "algorithm.alpha_auto": "recipe=scratch",
-        "algorithm.updates_per_frame": "recipe=scratch",
         "train.num_envs": "recipe=scratch",
-        # recipe=scratch_v2: the second version on top of it (make run's recipe)
+        # recipe=scratch_v2: the second version on top of it
         "env.obs_mate_velocity": "recipe=scratch_v2",
         "env.obs_obstacles_sorted": "recipe=scratch_v2",
         "env.obstacle_layout": "recipe=scratch_v2",
@@ -72,6 +71,11 @@ DELIBERATE: dict[str, dict[str, str]] = {
         "train.eval_every": "recipe=scratch_v2",
         "train.eval_seeds": "recipe=scratch_v2",
         "train.select": "recipe=scratch_v2",
+        # recipe=scratch_v3: the third version on top of it (make run's recipe)
+        "algorithm.hidden": "recipe=scratch_v3",
+        "algorithm.updates_per_frame": "recipe=scratch_v3",
+        # the root's own line: fixes extrapolated between refreshes
+        "pipeline.predict": "uwmarl_pipeline.yaml",
     },
 }
 
