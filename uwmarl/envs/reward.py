@@ -32,14 +32,18 @@ def _capped_ceil_ratio(limit_m: float, dist_m: Tensor, max_ratio: float) -> Tens
     return torch.ceil(ratio.clamp(max=max_ratio))
 
 
+def _inside(limit_m: float, dist_m: Tensor, inclusive: bool) -> Tensor:
+    return ((dist_m <= limit_m) if inclusive else (dist_m < limit_m)).to(dist_m.dtype)
+
+
 #: the magnitude of eqs 21-22 per unit of their scale, by ``reward.variant``:
-#: ``(capped ceil ratio, inside flag) -> magnitude`` (the flag: closer than the limit)
+#: ``(limit, dist, max_ratio, inclusive) -> magnitude`` (``inclusive``: the limit itself counts
+#: as inside); each computes only what it needs (the env step calls one per term)
 VARIANTS = {
-    "paper": lambda ratio, inside: ratio,
-    "indicator": lambda ratio, inside: inside.to(ratio.dtype),
-    "offset_free": lambda ratio, inside: ratio - 1.0,
+    "paper": lambda limit, d, cap, incl: _capped_ceil_ratio(limit, d, cap),
+    "indicator": lambda limit, d, cap, incl: _inside(limit, d, incl),
+    "offset_free": lambda limit, d, cap, incl: _capped_ceil_ratio(limit, d, cap) - 1.0,
 }
-REWARD_VARIANTS = tuple(VARIANTS)
 
 
 def collision_reward(
@@ -51,8 +55,7 @@ def collision_reward(
     variant: str = "paper",
 ) -> Tensor:
     """Eq 21. ``min_dist_m`` (...): distance of each AUV to its nearest obstacle / team-mate (m)."""
-    ratio = _capped_ceil_ratio(safe_distance_m, min_dist_m, max_ratio)
-    return -scale * VARIANTS[variant](ratio, min_dist_m < safe_distance_m)
+    return -scale * VARIANTS[variant](safe_distance_m, min_dist_m, max_ratio, False)
 
 
 def tracking_reward(
@@ -64,8 +67,7 @@ def tracking_reward(
     variant: str = "paper",
 ) -> Tensor:
     """Eq 22. ``target_dist_m`` (...): distance of each AUV to the target (m)."""
-    ratio = _capped_ceil_ratio(target_distance_m, target_dist_m, max_ratio)
-    return scale * VARIANTS[variant](ratio, target_dist_m <= target_distance_m)
+    return scale * VARIANTS[variant](target_distance_m, target_dist_m, max_ratio, True)
 
 
 def exploration_reward(

@@ -8,7 +8,7 @@ from __future__ import annotations
 import math
 
 from uwmarl.envs.config import EnvConfig
-from uwmarl.envs.reward import EXPLORATION_MODES, REWARD_VARIANTS
+from uwmarl.envs.reward import EXPLORATION_MODES, VARIANTS
 from uwmarl.envs.scenario import layout_margin_m
 from uwmarl.envs.target_feed import PREDICTORS, SOURCES, estimator_names
 from uwmarl.envs.target_motion import TARGET_MOTIONS
@@ -163,7 +163,7 @@ def validate_env_config(
     _nonneg("sonar.detection_threshold_db", s.detection_threshold_db)
 
     r = cfg.reward
-    _one_of("reward.variant", r.variant, REWARD_VARIANTS)
+    _one_of("reward.variant", r.variant, VARIANTS)
     _one_of("reward.exploration_mode", r.exploration_mode, EXPLORATION_MODES)
     for key in ("eps_a", "eps_t", "eps_e", "eps_c", "scale"):
         _finite(f"reward.{key}", getattr(r, key))
