@@ -298,3 +298,47 @@ def test_sorted_obstacles_nearest_first_and_order_invariant():
     assert not torch.allclose(other_plain, plain)  # unsorted, the order shows
     tracker = HeuristicTracker(env)
     assert torch.allclose(tracker.act(ranked), tracker.act(plain), atol=1e-6)
+
+
+def test_partial_reset_merge_short_cut_is_torchrls_merge(monkeypatch):
+    """Rollouts with many partial resets: the env's merge short-cut (the caller passes the env's
+    own last output on) gives the trajectory TorchRL's generic merge gives, entry by entry."""
+    from torchrl.envs import EnvBase
+
+    generic_calls = []
+
+    def torchrl_merge(self, td, tdr):
+        generic_calls.append(td is not None)
+        return EnvBase._reset_proc_data(self, td, tdr)
+
+    def run(short_cut: bool):
+        env = AUVTrackingEnv(train_cfg(), num_envs=16, seed=5)
+        if not short_cut:
+            monkeypatch.setattr(env, "_reset_proc_data",
+                                lambda td, tdr: torchrl_merge(env, td, tdr))
+        g = torch.Generator().manual_seed(0)
+
+        def policy(td):
+            return td.set(("agents", "action"), torch.rand(16, 2, 2, generator=g) * 2 - 1)
+
+        return env.rollout(80, policy, break_when_any_done=False)
+
+    fast = run(True)
+    assert not generic_calls
+    generic = run(False)
+    assert sum(generic_calls) >= 10  # partial resets happened, each merged by TorchRL here
+    assert set(fast.keys(True, True)) == set(generic.keys(True, True))
+    for key in generic.keys(True, True):
+        assert torch.equal(fast.get(key), generic.get(key)), key
+
+
+def test_partial_reset_keeps_a_callers_own_entries():
+    """A caller's tensordict holding its own tensors (not the env's last output) takes TorchRL's
+    merge: its values stay in the rows not reset, even where they differ from the env's."""
+    env = AUVTrackingEnv(train_cfg(), num_envs=4, seed=3)
+    td = env.rollout(3, break_when_any_done=False, auto_reset=False,
+                     tensordict=env.reset())[..., -1]["next"].clone()
+    td["state"][2] = 7.0
+    out = env.reset(td.set("_reset", torch.tensor([[True], [False], [False], [False]])))
+    assert torch.equal(out["state"][2], torch.full_like(out["state"][2], 7.0))
+    assert not torch.equal(out["state"][0], torch.full_like(out["state"][0], 7.0))

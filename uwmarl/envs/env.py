@@ -147,6 +147,7 @@ class AUVTrackingEnv(EnvBase):
         self._held = z(b, dtype=torch.long, device=dev)  # consecutive steps within range
         self._prev_dist = z(b, n, device=dev)
         self._last: TensorDict | None = None  # last observation td (reset / step output)
+        self._merge_base: TensorDict | None = None  # _last before a partial reset, see below
         self._pool: dict | None = None  # pre-drawn initial states, see _draw_pool
         self._pool_size = self._pool_ptr = 0
         # a refill costs a fixed overhead (rejection sampling, one geometry pass): amortise it
@@ -271,6 +272,7 @@ class AUVTrackingEnv(EnvBase):
     def _reset(self, tensordict: TensorDictBase | None = None, **kwargs) -> TensorDictBase:
         b = self.batch_size[0]
         mask = None
+        self._merge_base = None
         if tensordict is not None:
             r = tensordict.get("_reset", None)
             if r is not None:
@@ -308,8 +310,23 @@ class AUVTrackingEnv(EnvBase):
             # TorchRL keeps the caller's values in rows that are not reset; we fill them with the
             # last observation so the output is well defined.
             out = self._last.apply(lambda whole, new: whole.index_copy(0, idx, new), part)
+            self._merge_base = self._last
         self._last = out
         return out
+
+    def _reset_proc_data(self, tensordict, tensordict_reset):
+        """TorchRL's merge of a partial reset into the caller's tensordict, short-cut where it
+        would redo :meth:`_reset`'s work: when every entry the reset returns is, in the caller's
+        tensordict, the very tensor of the env's last output (the case of ``rollout`` and the
+        collectors, which pass the previous step's output on), the reset output already holds the
+        caller's rows where nothing was reset, and replacing the entries is the merge. Anything
+        else (a caller's own tensors, a full reset) takes TorchRL's generic path."""
+        base, self._merge_base = self._merge_base, None
+        if tensordict is None or base is None or not _holds_entries_of(tensordict, base):
+            return super()._reset_proc_data(tensordict, tensordict_reset)
+        for key in self.reset_keys:
+            tensordict.pop(key, None)
+        return tensordict.update(tensordict_reset)
 
     def _finite_action(self, action: torch.Tensor) -> torch.Tensor:
         """Apply the ``nonfinite_action`` policy to a (B, N, 2) action (see EnvConfig)."""
@@ -507,3 +524,12 @@ def make_env(
 
 
 __all__ = ["AUVTrackingEnv", "make_env", "observation_layout"]
+
+
+def _holds_entries_of(td: TensorDictBase, ref: TensorDictBase) -> bool:
+    """Whether every leaf entry of ``ref`` sits in ``td`` as the identical tensor object."""
+    for key, value in ref.items(True, True):
+        if td.get(key, None) is not value:
+            return False
+    return True
+
