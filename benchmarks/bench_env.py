@@ -7,6 +7,7 @@ TorchRL's own per-step overhead is paid by both. Env-steps/s = B * T / wall time
 
     python benchmarks/bench_env.py                 # B in {1, 64, 1024, 4096}, 1 thread
     python benchmarks/bench_env.py --threads 2 --localizer
+    python benchmarks/bench_env.py --batch 1024 4096 --merge --no-compile  # the reset short-cut
 
 Random actions crash AUVs into obstacles every few steps, so the default env resets constantly
 (partial resets through ``"_reset"``), while VMAS ``navigation`` never ends an episode; the
@@ -68,6 +69,15 @@ def make_uwmarl(b: int, source: str = "truth", terminate: bool = True, compile: 
     return AUVTrackingEnv(cfg, num_envs=b, seed=0)
 
 
+def torchrl_merge(env):
+    """``env`` with TorchRL's generic partial-reset merge forced (the env's short-cut off): the
+    "before" column of the reset short-cut, ``AUVTrackingEnv._reset_proc_data``."""
+    from torchrl.envs import EnvBase
+
+    env._reset_proc_data = lambda td, tdr: EnvBase._reset_proc_data(env, td, tdr)
+    return env
+
+
 def make_vmas(b: int):
     from torchrl.envs.libs.vmas import VmasEnv
 
@@ -84,6 +94,8 @@ def main() -> None:
     p.add_argument("--localizer", action="store_true", help="also time the localizer source")
     p.add_argument("--no-vmas", action="store_true")
     p.add_argument("--no-compile", action="store_true", help="skip the env.compile=true column")
+    p.add_argument("--merge", action="store_true",
+                   help="also time the default env with TorchRL's generic reset merge")
     args = p.parse_args()
     torch.set_num_threads(args.threads)
     torch.manual_seed(0)
@@ -96,6 +108,8 @@ def main() -> None:
         cols += ["VMAS navigation steps/s", "ratio", "uwmarl no-termination steps/s", "ratio"]
     if not args.no_compile:
         cols += ["uwmarl compiled steps/s"] + ([] if args.no_vmas else ["ratio"])
+    if args.merge:
+        cols += ["uwmarl, TorchRL's reset merge steps/s", "short-cut gain"]
     if args.localizer:
         cols += ["uwmarl + localizer steps/s"]
     print("| " + " | ".join(cols) + " |")
@@ -107,6 +121,8 @@ def main() -> None:
             envs["noterm"] = make_uwmarl(b, terminate=False)
         if not args.no_compile:
             envs["compiled"] = make_uwmarl(b, compile=True)
+        if args.merge:
+            envs["merge"] = torchrl_merge(make_uwmarl(b))
         if args.localizer:
             envs["localizer"] = make_uwmarl(b, "localizer")
         sps = _compare(envs, _steps_for(b), args.repeats)
@@ -118,6 +134,8 @@ def main() -> None:
             row += [f"{sps['compiled']:,.0f}"]
             if not args.no_vmas:
                 row += [f"{sps['compiled'] / sps['vmas']:.2f}x"]
+        if args.merge:
+            row += [f"{sps['merge']:,.0f}", f"{sps['uwmarl'] / sps['merge']:.2f}x"]
         if args.localizer:
             row += [f"{sps['localizer']:,.0f}"]
         print("| " + " | ".join(row) + " |", flush=True)
