@@ -35,14 +35,14 @@ def test_stacked_mlp_is_multiagent_mlp(centralised, share, n_agents, batch):
         assert torch.equal(y[..., 0, :], y[..., -1, :])
 
 
-def make_learner(fast: bool, *, team: bool = False) -> OffPolicyLearner:
+def make_learner(fast: bool, *, team: bool = False, compile: bool = False) -> OffPolicyLearner:
     spec = Bounded(-1.0, 1.0, shape=(2, 2))
     return OffPolicyLearner(
         obs_dim=6, action_spec=spec, n_agents=2, centralised=True, team_critic=team,
         share_actor_params=False, hidden=32, depth=2, lr=1e-3, gamma=0.99, tau=0.01, alpha=0.2,
         alpha_auto=True, target_entropy=None, buffer_size=1000, batch_size=64,
         updates_per_frame=0.0, warmup_frames=0, grad_clip=1.0, reward_scale=0.1,
-        loss_function="l2", fast_update=fast)  # fmt: skip
+        loss_function="l2", fast_update=fast, compile=compile)  # fmt: skip
 
 
 def transitions(n: int = 500) -> TensorDict:
@@ -110,3 +110,46 @@ def test_fast_update_checkpoint_round_trip():
     torch.manual_seed(5)
     rb = b.update()
     assert ra == rb
+
+
+@pytest.mark.slow  # compiling SACLoss's forward and backward takes about a minute on a CPU
+@pytest.mark.parametrize("fast", [False, True])
+def test_compiled_update_gives_the_eager_losses(fast):
+    """``algorithm.compile``: a fixed-seed run gives the eager run's losses and parameters within
+    float tolerance."""
+    runs = {}
+    for compiled in (False, True):
+        torch.manual_seed(0)
+        learner = make_learner(fast, compile=compiled)
+        learner.buffer.extend(transitions())
+        torch.manual_seed(1)
+        logs = [learner.update() for _ in range(10)]
+        params = learner.loss.qvalue_network_params.flatten_keys(".")
+        runs[compiled] = logs, [v.detach().clone() for v in params.values()]
+    (logs0, p0), (logs1, p1) = runs[False], runs[True]
+    for a, b in zip(logs0, logs1):
+        for k in a:
+            assert b[k] == pytest.approx(a[k], rel=1e-4, abs=1e-5), k
+    for a, b in zip(p0, p1):
+        torch.testing.assert_close(b, a, rtol=1e-4, atol=1e-5)
+
+
+def test_compile_failure_is_a_one_line_error(monkeypatch):
+    """A compiler failure on the first update names the switch, without a traceback."""
+    from torch._dynamo.exc import TorchDynamoException
+
+    from uwmarl.utils import ConfigError
+
+    def failing_compile(fn, **kwargs):
+        def run(*args):
+            raise TorchDynamoException("backend exploded\nsecond line")
+        return run
+
+    monkeypatch.setattr(torch, "compile", failing_compile)
+    learner = make_learner(True, compile=True)
+    learner.buffer.extend(transitions())
+    with pytest.raises(ConfigError) as err:
+        learner.update()
+    msg = str(err.value)
+    assert "\n" not in msg and "algorithm.compile=true" in msg and "backend exploded" in msg
+    assert "algorithm.compile=false" in msg

@@ -35,7 +35,7 @@ from uwmarl.envs.specs import make_specs
 from uwmarl.envs.target_feed import SOURCES, TargetEstimator, TargetSource
 from uwmarl.envs.target_motion import TARGET_MOTIONS, Arena
 from uwmarl.envs.validate import validate_env_config
-from uwmarl.utils import ConfigError
+from uwmarl.utils import ConfigError, compile_failure
 
 EAGER_KERNELS = make_kernels(False)
 LAYOUT_TAG = 0x1A70  # the stream of ``obstacle_layout=random`` layouts within an env seed
@@ -351,16 +351,10 @@ class AUVTrackingEnv(EnvBase):
         try:  # the first compiled step compiles the kernels
             out = self._advance(tensordict)
         except Exception as err:  # noqa: BLE001 - any compiler failure becomes one line
-            from torch._dynamo.exc import TorchDynamoException
-
-            inductor = getattr(getattr(torch, "_inductor", None), "exc", None)
-            known = (TorchDynamoException,) + ((inductor.InductorError,) if inductor and hasattr(
-                inductor, "InductorError") else ())
-            if not isinstance(err, known):
+            failure = compile_failure(err, "env.compile")
+            if failure is None:
                 raise
-            first = str(err).strip().splitlines()[0] if str(err).strip() else ""
-            raise ConfigError(f"env.compile=true: torch.compile failed ({type(err).__name__}: "
-                              f"{first[:200]}); use env.compile=false") from None
+            raise failure from None
         self._compiled_once = True
         return out
 

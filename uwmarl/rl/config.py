@@ -77,6 +77,12 @@ class AlgorithmConfig:
     batched matrix products (:class:`uwmarl.rl.nets.StackedMLP`) instead of MultiAgentMLP's
     vmapped functional calls, fused Adam, replay rows indexed directly, foreach gradient
     clipping. Its checkpoints hold the stacked networks (a checkpoint records the switch)."""
+    compile: bool = False
+    """SAC family: the update's forward pass (batch preparation and SACLoss; the backward runs
+    the compiled backward) under ``torch.compile(dynamic=False)``; the optimiser steps and the
+    soft update stay eager. Losses equal to the eager ones within float tolerance; the first
+    update compiles (about a minute on a CPU), and a compiler failure is a one-line error. On
+    the project's CPU it does not pay (README, "Speed"); it is meant for GPUs."""
     actor_ema: float | None = None
     """SAC family: also keep a Polyak average of the actor's weights, ``w_avg <- (1 - r) w_avg +
     r w`` after every update at this rate r (1e-3: an average over ~1000 updates, two epochs of

@@ -8,8 +8,8 @@ soft-updated targets, fixed or tuned alpha, Adam per parameter group, one backwa
 losses per update, and a uniform replay buffer. The algorithms differ only in the critic's inputs
 and the agent count. Fields of ``AlgorithmConfig`` it reads: hidden, depth, lr, gamma, tau, alpha,
 alpha_auto, target_entropy, buffer_size, batch_size, updates_per_frame, warmup_frames, grad_clip,
-reward_scale, loss_function, n_step, fast_update, actor_ema, team_critic, share_actor_params,
-share_critic_params.
+reward_scale, loss_function, n_step, fast_update, compile, actor_ema, team_critic,
+share_actor_params, share_critic_params.
 
 Every learner offers the same surface to the training loop: ``behaviour(td)`` (collector policy),
 ``actor`` (the learned policy module), ``policy`` (the deployed one: ``actor``, or its weight
@@ -28,7 +28,7 @@ from torchrl.objectives import SACLoss, SoftUpdate, ValueEstimators
 
 from uwmarl.keys import ACTION, DONE, OBS, Q_VALUE, REWARD, TERMINATED
 from uwmarl.rl.nets import make_actor, make_qvalue
-from uwmarl.utils import ConfigError, TrainingDiverged
+from uwmarl.utils import ConfigError, TrainingDiverged, compile_failure
 
 #: what the replay buffer keeps of each transition (the rest of the env's output is diagnostics)
 STORED_KEYS = (OBS, ACTION, ("next", *OBS), ("next", *REWARD), ("next", *DONE),
@@ -138,6 +138,7 @@ class OffPolicyLearner:
         loss_function: str,
         n_step: int = 1,
         fast_update: bool = False,
+        compile: bool = False,
         actor_ema: float | None = None,
         device: torch.device | str = "cpu",
     ) -> None:
@@ -198,6 +199,9 @@ class OffPolicyLearner:
         if alpha_auto:
             self.optimisers["alpha"] = torch.optim.Adam([self.loss.log_alpha], lr=lr, **adam)
         self.fast_update = fast_update
+        # algorithm.compile: the forward pass of the update compiled once (static shapes)
+        self._forward = torch.compile(self._prepared_losses, dynamic=False) if compile else None
+        self._compiled_once = False
         # the deployed policy: the learned actor, or a Polyak average of its weights
         self.actor_ema = actor_ema
         self.policy = self.actor
@@ -251,10 +255,28 @@ class OffPolicyLearner:
         idx = torch.randint(0, len(storage), (self.batch_size,), device=self.device)
         return storage.get(idx)
 
+    def _prepared_losses(self, batch: TensorDictBase) -> dict[str, torch.Tensor]:
+        """The losses of a sampled batch: the part of the update ``algorithm.compile`` compiles."""
+        return self.losses(prepare_batch(batch, reward_scale=self.reward_scale, team=self.team))
+
+    def _forward_pass(self, batch: TensorDictBase) -> dict[str, torch.Tensor]:
+        if self._forward is None:
+            return self._prepared_losses(batch)
+        if self._compiled_once:
+            return self._forward(batch)
+        try:  # the first call compiles
+            out = self._forward(batch)
+        except Exception as err:  # noqa: BLE001 - any compiler failure becomes one line
+            failure = compile_failure(err, "algorithm.compile")
+            if failure is None:
+                raise
+            raise failure from None
+        self._compiled_once = True
+        return out
+
     def update(self) -> dict[str, float]:
         """One gradient step of actors, critics (and alpha) on a uniform sample; soft update."""
-        batch = prepare_batch(self.sample(), reward_scale=self.reward_scale, team=self.team)
-        out = self.losses(batch)
+        out = self._forward_pass(self.sample())
         check_finite({f"loss/{k[5:]}": out[k] for k in ("loss_actor", "loss_qvalue",
                                                         "loss_alpha")},
                      f"at update {self.updates + 1}")
@@ -374,5 +396,6 @@ def off_policy_kwargs(params) -> dict:
         "loss_function": params.loss_function,
         "n_step": params.n_step,
         "fast_update": params.fast_update,
+        "compile": params.compile,
         "actor_ema": params.actor_ema,
     }

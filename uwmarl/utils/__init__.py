@@ -1,7 +1,7 @@
 """Small shared helpers: atomic, verified file I/O, user-facing errors, the device."""
 
 from uwmarl.utils.device import resolve_device
-from uwmarl.utils.errors import ConfigError, TrainingDiverged
+from uwmarl.utils.errors import ConfigError, TrainingDiverged, compile_failure
 from uwmarl.utils.io import (
     atomic_torch_save,
     atomic_write_bytes,
@@ -14,6 +14,7 @@ __all__ = [
     "ConfigError",
     "TrainingDiverged",
     "atomic_torch_save",
+    "compile_failure",
     "atomic_write_bytes",
     "atomic_write_json",
     "file_sha256",

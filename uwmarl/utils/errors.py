@@ -11,3 +11,19 @@ class ConfigError(ValueError):
 
 class TrainingDiverged(ValueError):
     """A loss became non-finite; the message is one line and names the loss and the checkpoint."""
+
+
+def compile_failure(err: Exception, key: str) -> ConfigError | None:
+    """The one-line :class:`ConfigError` for a ``torch.compile`` failure (a Dynamo or Inductor
+    error) under the config switch ``key``, or ``None`` when ``err`` is no compiler error."""
+    import torch
+    from torch._dynamo.exc import TorchDynamoException
+
+    inductor = getattr(getattr(torch, "_inductor", None), "exc", None)
+    known = (TorchDynamoException,) + ((inductor.InductorError,) if inductor and hasattr(
+        inductor, "InductorError") else ())
+    if not isinstance(err, known):
+        return None
+    first = str(err).strip().splitlines()[0] if str(err).strip() else ""
+    return ConfigError(f"{key}=true: torch.compile failed ({type(err).__name__}: {first[:200]}); "
+                       f"use {key}=false")
