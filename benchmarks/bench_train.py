@@ -9,7 +9,9 @@ the same replay contents, timed in alternation, best of ``--rounds``, at each of
   centralised twin critics, ``SACLoss`` (TD0), ``SoftUpdate``, one Adam, a uniform
   ``TensorDictReplayBuffer``; no reward scaling, clipping or checks;
 * ``masac``: the project's learner (``OffPolicyLearner``, the default update);
-* ``masac fast_update``: the same learner with ``algorithm.fast_update=true``.
+* ``masac fast_update``: the same learner with ``algorithm.fast_update=true``;
+* ``masac fast_update + compile`` (with ``--compile``): also ``algorithm.compile=true`` (the
+  first updates compile, about a minute on a CPU, before any timing).
 
 ``--loop``: the same pieces as ``uwmarl-train`` (``Collector`` over ``num_envs`` paper-scenario
 envs with random starts, the MASAC learner of ``conf/algorithm/masac.yaml``,
@@ -18,6 +20,7 @@ timing collection (env + policy) and learning (buffer + gradient updates) separa
 
     python benchmarks/bench_train.py                     # update rates at 1 and 2 threads
     python benchmarks/bench_train.py --hidden 128        # the same with 128-unit networks
+    python benchmarks/bench_train.py --compile --threads-list 1   # also the compiled update
     python benchmarks/bench_train.py --profile           # where the stock update's time goes
     python benchmarks/bench_train.py --loop --threads 2 --updates-per-frame 0.03
 """
@@ -103,7 +106,7 @@ def stock_masac(*, obs_dim: int, spec, n_agents: int, hidden: int, batch_size: i
 
 
 def update_rates(threads_list: list[int], rounds: int, n_updates: int,
-                 hidden: int | None = None) -> None:
+                 hidden: int | None = None, compile: bool = False) -> None:
     """Updates/s of the stock composition, the project's learner and its fast update, with
     ``hidden`` units per layer (default: Table I's 256) in every network of all three."""
     from uwmarl.envs import AUVTrackingEnv, EnvConfig
@@ -125,8 +128,11 @@ def update_rates(threads_list: list[int], rounds: int, n_updates: int,
                            lr=params.lr, gamma=params.gamma, tau=params.tau)  # fmt: skip
     buf.extend(data)
     learners["stock"] = upd
-    for name, fast in (("masac", False), ("masac fast_update", True)):
-        params.fast_update = fast
+    variants = [("masac", False, False), ("masac fast_update", True, False)]
+    if compile:
+        variants.append(("masac fast_update + compile", True, True))
+    for name, fast, compiled in variants:
+        params.fast_update, params.compile = fast, compiled
         torch.manual_seed(0)
         learner = build_learner(params, obs_dim=obs_dim, action_spec=spec, n_agents=n)
         learner.buffer.extend(data)
@@ -134,9 +140,9 @@ def update_rates(threads_list: list[int], rounds: int, n_updates: int,
     print(f"machine: {platform.machine()} {platform.processor() or ''}, torch {torch.__version__};"
           f" update rates, N = {n}, D_obs = {obs_dim}, hidden {params.hidden}, batch "
           f"{params.batch_size}, best of {rounds} rounds of {n_updates} updates")  # fmt: skip
-    print("| threads | " + " | ".join(f"{k} updates/s" for k in learners)
-          + " | fast_update / stock |")
-    print("|---" * (len(learners) + 2) + "|")
+    ratio_cols = " | fast_update / stock |" + (" compile / stock |" if compile else "")
+    print("| threads | " + " | ".join(f"{k} updates/s" for k in learners) + ratio_cols)
+    print("|---" * (len(learners) + 2 + compile) + "|")
     for threads in threads_list:
         torch.set_num_threads(threads)
         best = dict.fromkeys(learners, 0.0)
@@ -149,7 +155,10 @@ def update_rates(threads_list: list[int], rounds: int, n_updates: int,
                     update()
                 best[name] = max(best[name], n_updates / (time.perf_counter() - t0))
         row = " | ".join(f"{v:.1f}" for v in best.values())
-        print(f"| {threads} | {row} | {best['masac fast_update'] / best['stock']:.2f}x |")
+        ratios = f"{best['masac fast_update'] / best['stock']:.2f}x"
+        if compile:
+            ratios += f" | {best['masac fast_update + compile'] / best['stock']:.2f}x"
+        print(f"| {threads} | {row} | {ratios} |")
 
 
 def profile_stock(n_updates: int) -> None:
@@ -199,6 +208,8 @@ def main() -> None:
     ap.add_argument("--updates", type=int, default=40)
     ap.add_argument("--hidden", type=int, default=None,
                     help="units per hidden layer of every network (default 256, Table I)")
+    ap.add_argument("--compile", action="store_true",
+                    help="also time the update with algorithm.compile=true")
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--num-envs", type=int, default=16)
     ap.add_argument("--steps-per-batch", type=int, default=50)
@@ -209,7 +220,7 @@ def main() -> None:
         profile_stock(args.updates)
         return
     if not args.loop:
-        update_rates(args.threads_list, args.rounds, args.updates, args.hidden)
+        update_rates(args.threads_list, args.rounds, args.updates, args.hidden, args.compile)
         return
     torch.set_num_threads(args.threads)
     torch.manual_seed(0)
