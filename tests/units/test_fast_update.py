@@ -58,18 +58,21 @@ def transitions(n: int = 500) -> TensorDict:
     }, [n])  # fmt: skip
 
 
+def fixed_seed_run(n_updates: int, **learner_kw):
+    """(logged losses per update, the critics' parameters, the learner) of a fixed-seed run."""
+    torch.manual_seed(0)
+    learner = make_learner(**learner_kw)
+    learner.buffer.extend(transitions())
+    torch.manual_seed(1)
+    logs = [learner.update() for _ in range(n_updates)]
+    params = learner.loss.qvalue_network_params.flatten_keys(".")
+    return logs, [v.detach().clone() for v in params.values()], learner
+
+
 @pytest.mark.parametrize("team", [False, True])
 def test_fast_update_gives_the_default_updates_losses(team):
-    runs = {}
-    for fast in (False, True):
-        torch.manual_seed(0)
-        learner = make_learner(fast, team=team)
-        learner.buffer.extend(transitions())
-        torch.manual_seed(1)
-        logs = [learner.update() for _ in range(25)]
-        params = learner.loss.qvalue_network_params.flatten_keys(".")
-        runs[fast] = logs, [v.detach().clone() for v in params.values()], learner
-    (logs0, p0, l0), (logs1, p1, l1) = runs[False], runs[True]
+    (logs0, p0, l0), (logs1, p1, l1) = (fixed_seed_run(25, fast=f, team=team)
+                                        for f in (False, True))
     for a, b in zip(logs0, logs1):
         for k in a:
             assert b[k] == pytest.approx(a[k], rel=1e-4, abs=1e-6), k
@@ -117,16 +120,8 @@ def test_fast_update_checkpoint_round_trip():
 def test_compiled_update_gives_the_eager_losses(fast):
     """``algorithm.compile``: a fixed-seed run gives the eager run's losses and parameters within
     float tolerance."""
-    runs = {}
-    for compiled in (False, True):
-        torch.manual_seed(0)
-        learner = make_learner(fast, compile=compiled)
-        learner.buffer.extend(transitions())
-        torch.manual_seed(1)
-        logs = [learner.update() for _ in range(10)]
-        params = learner.loss.qvalue_network_params.flatten_keys(".")
-        runs[compiled] = logs, [v.detach().clone() for v in params.values()]
-    (logs0, p0), (logs1, p1) = runs[False], runs[True]
+    (logs0, p0, _), (logs1, p1, _) = (fixed_seed_run(10, fast=fast, compile=c)
+                                      for c in (False, True))
     for a, b in zip(logs0, logs1):
         for k in a:
             assert b[k] == pytest.approx(a[k], rel=1e-4, abs=1e-5), k

@@ -35,7 +35,7 @@ from uwmarl.envs.specs import make_specs
 from uwmarl.envs.target_feed import SOURCES, TargetEstimator, TargetSource
 from uwmarl.envs.target_motion import TARGET_MOTIONS, Arena
 from uwmarl.envs.validate import validate_env_config
-from uwmarl.utils import ConfigError, compile_failure
+from uwmarl.utils import ConfigError, first_compiled_call
 
 EAGER_KERNELS = make_kernels(False)
 LAYOUT_TAG = 0x1A70  # the stream of ``obstacle_layout=random`` layouts within an env seed
@@ -348,13 +348,8 @@ class AUVTrackingEnv(EnvBase):
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
         if not self._kernels.compiled or self._compiled_once:
             return self._advance(tensordict)
-        try:  # the first compiled step compiles the kernels
-            out = self._advance(tensordict)
-        except Exception as err:  # noqa: BLE001 - any compiler failure becomes one line
-            failure = compile_failure(err, "env.compile")
-            if failure is None:
-                raise
-            raise failure from None
+        # the first compiled step compiles the kernels
+        out = first_compiled_call(self._advance, "env.compile", tensordict)
         self._compiled_once = True
         return out
 

@@ -28,7 +28,7 @@ from torchrl.objectives import SACLoss, SoftUpdate, ValueEstimators
 
 from uwmarl.keys import ACTION, DONE, OBS, Q_VALUE, REWARD, TERMINATED
 from uwmarl.rl.nets import make_actor, make_qvalue
-from uwmarl.utils import ConfigError, TrainingDiverged, compile_failure
+from uwmarl.utils import ConfigError, TrainingDiverged, first_compiled_call
 
 #: what the replay buffer keeps of each transition (the rest of the env's output is diagnostics)
 STORED_KEYS = (OBS, ACTION, ("next", *OBS), ("next", *REWARD), ("next", *DONE),
@@ -264,13 +264,7 @@ class OffPolicyLearner:
             return self._prepared_losses(batch)
         if self._compiled_once:
             return self._forward(batch)
-        try:  # the first call compiles
-            out = self._forward(batch)
-        except Exception as err:  # noqa: BLE001 - any compiler failure becomes one line
-            failure = compile_failure(err, "algorithm.compile")
-            if failure is None:
-                raise
-            raise failure from None
+        out = first_compiled_call(self._forward, "algorithm.compile", batch)
         self._compiled_once = True
         return out
 

@@ -1,7 +1,12 @@
 """Small shared helpers: atomic, verified file I/O, user-facing errors, the device."""
 
 from uwmarl.utils.device import resolve_device
-from uwmarl.utils.errors import ConfigError, TrainingDiverged, compile_failure
+from uwmarl.utils.errors import (
+    ConfigError,
+    TrainingDiverged,
+    compile_failure,
+    first_compiled_call,
+)
 from uwmarl.utils.io import (
     atomic_torch_save,
     atomic_write_bytes,
@@ -18,6 +23,7 @@ __all__ = [
     "atomic_write_bytes",
     "atomic_write_json",
     "file_sha256",
+    "first_compiled_call",
     "load_verified",
     "resolve_device",
 ]

@@ -27,3 +27,15 @@ def compile_failure(err: Exception, key: str) -> ConfigError | None:
     first = str(err).strip().splitlines()[0] if str(err).strip() else ""
     return ConfigError(f"{key}=true: torch.compile failed ({type(err).__name__}: {first[:200]}); "
                        f"use {key}=false")
+
+
+def first_compiled_call(fn, key: str, *args):
+    """``fn(*args)`` for a call that compiles (the first of a ``torch.compile``'d function): a
+    compiler failure becomes :func:`compile_failure`'s one-line error for the switch ``key``."""
+    try:
+        return fn(*args)
+    except Exception as err:  # noqa: BLE001 - any compiler failure becomes one line
+        failure = compile_failure(err, key)
+        if failure is None:
+            raise
+        raise failure from None
