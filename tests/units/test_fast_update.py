@@ -148,3 +148,13 @@ def test_compile_failure_is_a_one_line_error(monkeypatch):
     msg = str(err.value)
     assert "\n" not in msg and "algorithm.compile=true" in msg and "backend exploded" in msg
     assert "algorithm.compile=false" in msg
+
+
+def test_ppo_refuses_the_compiled_update():
+    from uwmarl.rl.config import AlgorithmConfig
+    from uwmarl.rl.registry import build_learner
+    from uwmarl.utils import ConfigError
+
+    with pytest.raises(ConfigError, match="algorithm.compile=true"):
+        build_learner(AlgorithmConfig(name="ppo", n_agents=1, compile=True), obs_dim=6,
+                      action_spec=Bounded(-1.0, 1.0, shape=(1, 2)), n_agents=1)

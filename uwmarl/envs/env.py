@@ -46,6 +46,14 @@ SCENE_ATTRIBUTES = ("bounds", "centres", "radii", "n_obstacles", "site_centre", 
                     "obs_dim", "state_dim")  # fmt: skip
 
 
+def _holds_entries_of(td: TensorDictBase, ref: TensorDictBase) -> bool:
+    """Whether every leaf entry of ``ref`` sits in ``td`` as the identical tensor object."""
+    for key, value in ref.items(True, True):
+        if td.get(key, None) is not value:
+            return False
+    return True
+
+
 class AUVTrackingEnv(EnvBase):
     """Multi-AUV target tracking. The spec tree is documented in :mod:`uwmarl.envs.specs`.
 
@@ -513,12 +521,3 @@ def make_env(
 
 
 __all__ = ["AUVTrackingEnv", "make_env", "observation_layout"]
-
-
-def _holds_entries_of(td: TensorDictBase, ref: TensorDictBase) -> bool:
-    """Whether every leaf entry of ``ref`` sits in ``td`` as the identical tensor object."""
-    for key, value in ref.items(True, True):
-        if td.get(key, None) is not value:
-            return False
-    return True
-

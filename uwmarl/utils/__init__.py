@@ -1,12 +1,7 @@
 """Small shared helpers: atomic, verified file I/O, user-facing errors, the device."""
 
 from uwmarl.utils.device import resolve_device
-from uwmarl.utils.errors import (
-    ConfigError,
-    TrainingDiverged,
-    compile_failure,
-    first_compiled_call,
-)
+from uwmarl.utils.errors import ConfigError, TrainingDiverged, first_compiled_call
 from uwmarl.utils.io import (
     atomic_torch_save,
     atomic_write_bytes,
@@ -19,7 +14,6 @@ __all__ = [
     "ConfigError",
     "TrainingDiverged",
     "atomic_torch_save",
-    "compile_failure",
     "atomic_write_bytes",
     "atomic_write_json",
     "file_sha256",
