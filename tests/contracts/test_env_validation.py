@@ -22,6 +22,7 @@ BAD = [
     (dict(site_m=[10.0, -10.0, -5.0, 5.0]), "env.site_m"),
     (dict(target=TargetConfig(motion="teleport")), "env.target.motion must be one of"),
     (dict(target=TargetConfig(speed_mps=3.5)), "env.target.speed_mps"),
+    (dict(target=TargetConfig(flee_fraction=1.5)), "env.target.flee_fraction"),
     (dict(source=SourceConfig(kind="oracle")), "env.source.kind must be one of"),
     (dict(reward=RewardConfig(variant="dense")), "env.reward.variant"),
     (dict(action_mode="delta"), "env.action_mode"),

@@ -10,6 +10,7 @@ from tests.helpers import Const, make, train_cfg
 from uwmarl.envs import AUVTrackingEnv
 from uwmarl.envs.config import TargetConfig
 from uwmarl.envs.scenario import clearance, sample_free_points, site_bounds
+from uwmarl.envs.target_motion import Arena, EvasiveMotion
 
 SITE = (-25.0, 25.0, -25.0, 25.0)
 
@@ -48,6 +49,20 @@ def test_evasive_target_flees_the_nearest_auv():
     env = make(num_envs=1, target=TargetConfig(motion="static"), **cfg)
     pos, _ = _target_track(env, 10)
     assert pos[0, -1].tolist() == [3.0, 0.0]
+
+
+def test_flee_fraction_splits_the_batch_into_fleeing_and_wandering_rows():
+    arena = Arena(site_bounds(SITE), torch.zeros(0, 2), torch.zeros(0))
+    m = EvasiveMotion(arena, speed_mps=1.0, dt_s=0.2, avoid_distance_m=3.0, clearance_m=2.0,
+                      flee_radius_m=8.0, flee_fraction=0.4)  # fmt: skip
+    pos = torch.zeros(5, 2)
+    state = {"pos": pos, "goal": torch.tensor([[0.0, 10.0]]).expand(5, 2)}
+    auv = torch.tensor([[[2.0, 0.0]]]).expand(5, 1, 2)  # within the flee radius of every target
+    d = m.desired(state, auv)
+    assert torch.equal(d[:2], torch.tensor([[-1.0, 0.0]]).expand(2, 2))  # round(0.4 * 5) = 2 flee
+    assert torch.equal(d[2:], torch.tensor([[0.0, 1.0]]).expand(3, 2))  # the rest head to the goal
+    m.flee_fraction = 1.0
+    assert torch.equal(m.desired(state, auv), torch.tensor([[-1.0, 0.0]]).expand(5, 2))
 
 
 def test_free_point_sampling_keeps_clearance_and_distance():

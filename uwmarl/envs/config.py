@@ -163,6 +163,10 @@ class TargetConfig:
     """Obstacle surfaces and walls closer than this repel the target (m)."""
     flee_radius_m: float = 8.0
     """``evasive``: the target flees the nearest AUV when it is closer than this (m)."""
+    flee_fraction: float = 1.0
+    """``evasive``: the share of the batch's targets that flee (its first ``round(f * B)`` rows,
+    for the whole run); the others wander like ``random_waypoints``. Below 1 a training batch
+    mixes evasive and wandering targets (beyond the paper; 1 = every target flees)."""
     clearance_m: float = 2.0
     """Random waypoints / respawn points keep this clearance from obstacles and walls (m)."""
 

@@ -107,6 +107,7 @@ class AUVTrackingEnv(EnvBase):
         self.motion = TARGET_MOTIONS[t.motion](
             self.arena, speed_mps=t.speed_mps, dt_s=a.dt_s, avoid_distance_m=t.avoid_distance_m,
             clearance_m=t.clearance_m, flee_radius_m=t.flee_radius_m,
+            flee_fraction=t.flee_fraction,
             waypoints_m=torch.tensor(t.waypoints_m, dtype=torch.float32,
                                      device=self.device).reshape(-1, 2),
         )  # fmt: skip

@@ -87,6 +87,7 @@ class TargetMotion:
         clearance_m: float,
         waypoints_m: Tensor | None = None,
         flee_radius_m: float = 8.0,
+        flee_fraction: float = 1.0,
     ) -> None:
         self.arena = arena
         self.speed = speed_mps
@@ -95,6 +96,7 @@ class TargetMotion:
         self.clearance = clearance_m
         self.waypoints = waypoints_m
         self.flee_radius = flee_radius_m
+        self.flee_fraction = flee_fraction
 
     def reset(self, state: dict[str, Tensor], generator: torch.Generator) -> dict[str, Tensor]:
         """New motion state for freshly placed targets (``state["pos"]`` set by the caller)."""
@@ -176,16 +178,23 @@ class RandomWaypointMotion(TargetMotion):
 
 
 class EvasiveMotion(TargetMotion):
-    """Flee the nearest AUV within ``flee_radius_m`` (walls and obstacles avoided), else wander."""
+    """Flee the nearest AUV within ``flee_radius_m`` (walls and obstacles avoided), else wander.
+
+    With ``flee_fraction`` < 1 only the first ``round(flee_fraction * B)`` rows of the batch flee;
+    the others always wander (a fixed split: a row's behaviour never changes)."""
 
     def desired(self, state, auv_xy):
         rel = state["pos"].unsqueeze(-2) - auv_xy  # (B, N, 2)
         dist = rel.norm(dim=-1)
         near = dist.argmin(-1, keepdim=True)
         away = rel.gather(-2, near.unsqueeze(-1).expand(-1, 1, 2)).squeeze(-2)
-        dmin = dist.gather(-1, near)
+        flee = dist.gather(-1, near) < self.flee_radius  # (B, 1)
+        if self.flee_fraction < 1.0:
+            b = flee.shape[0]
+            rows = torch.arange(b, device=flee.device).unsqueeze(-1)
+            flee = flee & (rows < round(self.flee_fraction * b))
         wander = _unit(state["goal"] - state["pos"])
-        return torch.where(dmin < self.flee_radius, _unit(away), wander)
+        return torch.where(flee, _unit(away), wander)
 
 
 TARGET_MOTIONS: dict[str, type[TargetMotion]] = {

@@ -184,6 +184,8 @@ def validate_env_config(
     for key in ("avoid_distance_m", "flee_radius_m"):
         _positive(f"target.{key}", getattr(t, key))
     _nonneg("target.clearance_m", t.clearance_m)
+    if not 0.0 <= _finite("target.flee_fraction", t.flee_fraction) <= 1.0:
+        _fail("target.flee_fraction", f"must lie in [0, 1], got {t.flee_fraction}")
     if t.motion == "scripted":
         if not t.waypoints_m:
             _fail("target.waypoints_m", "must list at least one (x, y) for motion=scripted")

@@ -98,7 +98,7 @@ def _random_starts(base: EnvConfig, s: SuiteConfig) -> list[Batch]:
 
 def _evasive(base: EnvConfig, s: SuiteConfig) -> list[Batch]:
     env = _random_start(base, "evasive", speed_mps=s.evasive_speed_mps,
-                        flee_radius_m=s.flee_radius_m)
+                        flee_radius_m=s.flee_radius_m, flee_fraction=1.0)
     return _one(env, s, "evasive")
 
 
