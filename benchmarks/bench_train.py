@@ -11,7 +11,10 @@ the same replay contents, timed in alternation, best of ``--rounds``, at each of
 * ``masac``: the project's learner (``OffPolicyLearner``, the default update);
 * ``masac fast_update``: the same learner with ``algorithm.fast_update=true``;
 * ``masac fast_update + compile`` (with ``--compile``): also ``algorithm.compile=true`` (the
-  first updates compile, about a minute on a CPU, before any timing).
+  first updates compile, about a minute on a CPU, before any timing);
+* ``masac fast_update + medium`` and ``stock + medium`` (with ``--precision medium``): the fast
+  update with ``algorithm.matmul_precision=medium`` (bfloat16 products on CPUs with AMX), and the
+  stock composition under the same precision as its peer.
 
 ``--loop``: the same pieces as ``uwmarl-train`` (``Collector`` over ``num_envs`` paper-scenario
 envs with random starts, the MASAC learner of ``conf/algorithm/masac.yaml``,
@@ -21,6 +24,7 @@ timing collection (env + policy) and learning (buffer + gradient updates) separa
     python benchmarks/bench_train.py                     # update rates at 1 and 2 threads
     python benchmarks/bench_train.py --hidden 128        # the same with 128-unit networks
     python benchmarks/bench_train.py --compile --threads-list 1   # also the compiled update
+    python benchmarks/bench_train.py --precision medium  # also bfloat16 matmuls (AMX CPUs)
     python benchmarks/bench_train.py --profile           # where the stock update's time goes
     python benchmarks/bench_train.py --loop --threads 2 --updates-per-frame 0.03
 """
@@ -106,13 +110,17 @@ def stock_masac(*, obs_dim: int, spec, n_agents: int, hidden: int, batch_size: i
 
 
 def update_rates(threads_list: list[int], rounds: int, n_updates: int,
-                 hidden: int | None = None, compile: bool = False) -> None:
+                 hidden: int | None = None, compile: bool = False,
+                 precision: str | None = None) -> None:
     """Updates/s of the stock composition, the project's learner and its fast update, with
-    ``hidden`` units per layer (default: Table I's 256) in every network of all three."""
+    ``hidden`` units per layer (default: Table I's 256) in every network of all three; with
+    ``precision`` also the fast update and the stock composition under that float32 matmul
+    precision (``algorithm.matmul_precision``)."""
     from uwmarl.envs import AUVTrackingEnv, EnvConfig
     from uwmarl.rl.checkpoint import spec_sizes
     from uwmarl.rl.config import AlgorithmConfig
     from uwmarl.rl.registry import build_learner
+    from uwmarl.utils import matmul_precision
 
     env = AUVTrackingEnv(EnvConfig(random_start=True), num_envs=1, seed=0)
     obs_dim, spec = spec_sizes(env)
@@ -128,21 +136,32 @@ def update_rates(threads_list: list[int], rounds: int, n_updates: int,
                            lr=params.lr, gamma=params.gamma, tau=params.tau)  # fmt: skip
     buf.extend(data)
     learners["stock"] = upd
-    variants = [("masac", False, False), ("masac fast_update", True, False)]
+    variants = [("masac", False, False, "highest"), ("masac fast_update", True, False, "highest")]
     if compile:
-        variants.append(("masac fast_update + compile", True, True))
-    for name, fast, compiled in variants:
-        params.fast_update, params.compile = fast, compiled
+        variants.append(("masac fast_update + compile", True, True, "highest"))
+    if precision is not None:
+        variants.append((f"masac fast_update + {precision}", True, False, precision))
+    for name, fast, compiled, prec in variants:
+        params.fast_update, params.compile, params.matmul_precision = fast, compiled, prec
         torch.manual_seed(0)
         learner = build_learner(params, obs_dim=obs_dim, action_spec=spec, n_agents=n)
         learner.buffer.extend(data)
         learners[name] = learner.update
+    if precision is not None:  # the peer under the same precision
+        def stock_at_precision():
+            with matmul_precision(precision):
+                upd()
+
+        learners[f"stock + {precision}"] = stock_at_precision
     print(f"machine: {platform.machine()} {platform.processor() or ''}, torch {torch.__version__};"
           f" update rates, N = {n}, D_obs = {obs_dim}, hidden {params.hidden}, batch "
           f"{params.batch_size}, best of {rounds} rounds of {n_updates} updates")  # fmt: skip
-    ratio_cols = " | fast_update / stock |" + (" compile / stock |" if compile else "")
-    print("| threads | " + " | ".join(f"{k} updates/s" for k in learners) + ratio_cols)
-    print("|---" * (len(learners) + 2 + compile) + "|")
+    ratios = {f"{k} / stock": (k, "stock") for k in learners if k.startswith("masac fast")}
+    if precision is not None:
+        ratios[f"stock + {precision} / stock"] = (f"stock + {precision}", "stock")
+    print("| threads | " + " | ".join(f"{k} updates/s" for k in learners) + " | "
+          + " | ".join(ratios) + " |")
+    print("|---" * (len(learners) + len(ratios) + 1) + "|")
     for threads in threads_list:
         torch.set_num_threads(threads)
         best = dict.fromkeys(learners, 0.0)
@@ -155,10 +174,8 @@ def update_rates(threads_list: list[int], rounds: int, n_updates: int,
                     update()
                 best[name] = max(best[name], n_updates / (time.perf_counter() - t0))
         row = " | ".join(f"{v:.1f}" for v in best.values())
-        ratios = f"{best['masac fast_update'] / best['stock']:.2f}x"
-        if compile:
-            ratios += f" | {best['masac fast_update + compile'] / best['stock']:.2f}x"
-        print(f"| {threads} | {row} | {ratios} |")
+        cols = " | ".join(f"{best[a] / best[b]:.2f}x" for a, b in ratios.values())
+        print(f"| {threads} | {row} | {cols} |")
 
 
 def profile_stock(n_updates: int) -> None:
@@ -210,6 +227,9 @@ def main() -> None:
                     help="units per hidden layer of every network (default 256, Table I)")
     ap.add_argument("--compile", action="store_true",
                     help="also time the update with algorithm.compile=true")
+    ap.add_argument("--precision", choices=["high", "medium"], default=None,
+                    help="also time the fast update and the stock composition under this float32 "
+                         "matmul precision (algorithm.matmul_precision)")
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--num-envs", type=int, default=16)
     ap.add_argument("--steps-per-batch", type=int, default=50)
@@ -220,7 +240,8 @@ def main() -> None:
         profile_stock(args.updates)
         return
     if not args.loop:
-        update_rates(args.threads_list, args.rounds, args.updates, args.hidden, args.compile)
+        update_rates(args.threads_list, args.rounds, args.updates, args.hidden, args.compile,
+                     args.precision)
         return
     torch.set_num_threads(args.threads)
     torch.manual_seed(0)

@@ -35,14 +35,16 @@ def test_stacked_mlp_is_multiagent_mlp(centralised, share, n_agents, batch):
         assert torch.equal(y[..., 0, :], y[..., -1, :])
 
 
-def make_learner(fast: bool, *, team: bool = False, compile: bool = False) -> OffPolicyLearner:
+def make_learner(fast: bool, *, team: bool = False, compile: bool = False,
+                 precision: str = "highest") -> OffPolicyLearner:
     spec = Bounded(-1.0, 1.0, shape=(2, 2))
     return OffPolicyLearner(
         obs_dim=6, action_spec=spec, n_agents=2, centralised=True, team_critic=team,
         share_actor_params=False, hidden=32, depth=2, lr=1e-3, gamma=0.99, tau=0.01, alpha=0.2,
         alpha_auto=True, target_entropy=None, buffer_size=1000, batch_size=64,
         updates_per_frame=0.0, warmup_frames=0, grad_clip=1.0, reward_scale=0.1,
-        loss_function="l2", fast_update=fast, compile=compile)  # fmt: skip
+        loss_function="l2", fast_update=fast, compile=compile,
+        matmul_precision=precision)  # fmt: skip
 
 
 def transitions(n: int = 500) -> TensorDict:
@@ -158,3 +160,38 @@ def test_ppo_refuses_the_compiled_update():
     with pytest.raises(ConfigError, match="algorithm.compile=true"):
         build_learner(AlgorithmConfig(name="ppo", n_agents=1, compile=True), obs_dim=6,
                       action_spec=Bounded(-1.0, 1.0, shape=(1, 2)), n_agents=1)
+
+
+def _bf16_matmuls() -> bool:
+    """Whether ``medium`` changes a float32 product here (oneDNN with bfloat16 on this CPU)."""
+    from uwmarl.utils import matmul_precision
+
+    a = torch.randn(64, 64, generator=torch.Generator().manual_seed(0))
+    exact = a @ a
+    with matmul_precision("medium"):
+        return not torch.equal(a @ a, exact)
+
+
+@pytest.mark.parametrize("fast", [False, True])
+def test_medium_matmul_precision_stays_within_bfloat16_rounding(fast):
+    """``algorithm.matmul_precision=medium``: the update's products in bfloat16 (where this CPU
+    has them) give the exact run's losses within bfloat16 rounding; the process's own precision
+    is left as it was."""
+    before = torch.get_float32_matmul_precision()
+    (logs0, p0, _), (logs1, p1, _) = (fixed_seed_run(10, fast=fast, precision=p)
+                                      for p in ("highest", "medium"))
+    assert torch.get_float32_matmul_precision() == before
+    for a, b in zip(logs0, logs1):
+        for k in ("loss/qvalue", "loss/actor", "loss/entropy"):
+            assert b[k] == pytest.approx(a[k], rel=5e-2, abs=1e-2), k
+    for a, b in zip(p0, p1):
+        torch.testing.assert_close(b, a, rtol=5e-2, atol=1e-2)
+    differs = any(a != b for x, y in zip(logs0, logs1) for a, b in zip(x.values(), y.values()))
+    assert differs == _bf16_matmuls()  # applied where the hardware has it, a no-op elsewhere
+
+
+def test_matmul_precision_is_checked():
+    from uwmarl.utils import ConfigError
+
+    with pytest.raises(ConfigError, match="algorithm.matmul_precision='bf16': must be one of"):
+        make_learner(True, precision="bf16")

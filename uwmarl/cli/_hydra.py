@@ -75,6 +75,7 @@ NODE_CHECKS = {
     "EnvConfig": ("uwmarl.envs.validate", "validate_env_config"),
     "SuiteConfig": ("uwmarl.rl.suite", "validate_suite"),
     "TrainConfig": ("uwmarl.rl.train", "validate_train"),
+    "AlgorithmConfig": ("uwmarl.rl.learner", "validate_algorithm"),
     "LocalizerConfig": ("uwmarl.localization.config", "validate_localizer"),
 }
 

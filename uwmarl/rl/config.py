@@ -83,6 +83,14 @@ class AlgorithmConfig:
     soft update stay eager. Losses equal to the eager ones within float tolerance; the first
     update compiles (about a minute on a CPU), and a compiler failure is a one-line error. On
     the project's CPU it does not pay (README, "Speed"); it is meant for GPUs."""
+    matmul_precision: str = "highest"
+    """Float32 matrix-product precision of the gradient update (forward and backward of the
+    losses; every algorithm): ``highest`` (exact float32), ``high`` (TF32 on CUDA, float32 on a
+    CPU) or ``medium`` (bfloat16 products, float32 accumulation and weights: on CUDA, and on CPUs
+    with bfloat16 matrix units such as AMX; README, "Speed"). Acting, evaluation and the env
+    stay at the process's precision. Below ``highest`` the losses differ from the exact ones by
+    the products' rounding (bfloat16: ~1e-2 relative), so runs are no longer bit-equal across
+    the switch."""
     actor_ema: float | None = None
     """SAC family: also keep a Polyak average of the actor's weights, ``w_avg <- (1 - r) w_avg +
     r w`` after every update at this rate r (1e-3: an average over ~1000 updates, two epochs of

@@ -28,11 +28,16 @@ from torchrl.objectives import SACLoss, SoftUpdate, ValueEstimators
 
 from uwmarl.keys import ACTION, DONE, OBS, Q_VALUE, REWARD, TERMINATED
 from uwmarl.rl.nets import make_actor, make_qvalue
-from uwmarl.utils import ConfigError, TrainingDiverged, first_compiled_call
+from uwmarl.utils import ConfigError, TrainingDiverged, first_compiled_call, matmul_precision
+from uwmarl.utils.device import check_matmul_precision
 
 #: what the replay buffer keeps of each transition (the rest of the env's output is diagnostics)
 STORED_KEYS = (OBS, ACTION, ("next", *OBS), ("next", *REWARD), ("next", *DONE),
                ("next", *TERMINATED))  # fmt: skip
+
+
+#: the critic regression losses ``algorithm.loss_function`` names
+LOSS_FUNCTIONS = ("l2", "smooth_l1")
 
 
 def prepare_batch(batch: TensorDictBase, *, reward_scale: float, team: bool) -> TensorDictBase:
@@ -91,6 +96,18 @@ def n_step_batch(batch: TensorDictBase, *, n: int, gamma: float) -> TensorDictBa
     return out
 
 
+def validate_algorithm(params) -> None:
+    """The ``algorithm`` node's checks beyond its declared ranges (the CLI's precheck, before any
+    work; the learners repeat them): a one-line ConfigError naming the key."""
+    _check_loss_function(params.loss_function)
+    check_matmul_precision(params.matmul_precision)
+
+
+def _check_loss_function(name: str) -> None:
+    if name not in LOSS_FUNCTIONS:
+        raise ConfigError(f"algorithm.loss_function={name!r}: use {' or '.join(LOSS_FUNCTIONS)}")
+
+
 def check_finite(losses: dict[str, torch.Tensor], where: str) -> None:
     """Raise :class:`TrainingDiverged` naming the first non-finite loss."""
     for name, value in losses.items():
@@ -140,15 +157,16 @@ class OffPolicyLearner:
         fast_update: bool = False,
         compile: bool = False,
         actor_ema: float | None = None,
+        matmul_precision: str = "highest",
         device: torch.device | str = "cpu",
     ) -> None:
+        self.matmul_precision = check_matmul_precision(matmul_precision)
         if batch_size > buffer_size:
             raise ConfigError(
                 f"algorithm.batch_size={batch_size} is larger than "
                 f"algorithm.buffer_size={buffer_size}"
             )
-        if loss_function not in ("l2", "smooth_l1"):
-            raise ConfigError(f"algorithm.loss_function={loss_function!r}: use l2 or smooth_l1")
+        _check_loss_function(loss_function)
         if share_critic_params and (team_critic or not centralised):
             raise ConfigError("algorithm.share_critic_params=true needs centralised critics "
                               "(algorithm.centralised_critic=true) and no team critic "
@@ -270,15 +288,16 @@ class OffPolicyLearner:
 
     def update(self) -> dict[str, float]:
         """One gradient step of actors, critics (and alpha) on a uniform sample; soft update."""
-        out = self._forward_pass(self.sample())
-        check_finite({f"loss/{k[5:]}": out[k] for k in ("loss_actor", "loss_qvalue",
-                                                        "loss_alpha")},
-                     f"at update {self.updates + 1}")
-        for opt in self.optimisers.values():
-            opt.zero_grad(set_to_none=True)
-        # each term only reaches its own parameters (SACLoss detaches the rest), so one backward
-        # of the sum gives every optimiser its own gradient
-        (out["loss_actor"] + out["loss_qvalue"] + out["loss_alpha"]).backward()
+        with matmul_precision(self.matmul_precision):
+            out = self._forward_pass(self.sample())
+            check_finite({f"loss/{k[5:]}": out[k] for k in ("loss_actor", "loss_qvalue",
+                                                            "loss_alpha")},
+                         f"at update {self.updates + 1}")
+            for opt in self.optimisers.values():
+                opt.zero_grad(set_to_none=True)
+            # each term only reaches its own parameters (SACLoss detaches the rest), so one
+            # backward of the sum gives every optimiser its own gradient
+            (out["loss_actor"] + out["loss_qvalue"] + out["loss_alpha"]).backward()
         if self.grad_clip is not None:
             for opt in self.optimisers.values():
                 torch.nn.utils.clip_grad_norm_(opt.param_groups[0]["params"], self.grad_clip,
@@ -392,4 +411,5 @@ def off_policy_kwargs(params) -> dict:
         "fast_update": params.fast_update,
         "compile": params.compile,
         "actor_ema": params.actor_ema,
+        "matmul_precision": params.matmul_precision,
     }

@@ -1,6 +1,6 @@
 """Small shared helpers: atomic, verified file I/O, user-facing errors, the device."""
 
-from uwmarl.utils.device import resolve_device
+from uwmarl.utils.device import matmul_precision, resolve_device
 from uwmarl.utils.errors import ConfigError, TrainingDiverged, first_compiled_call
 from uwmarl.utils.io import (
     atomic_torch_save,
@@ -19,5 +19,6 @@ __all__ = [
     "file_sha256",
     "first_compiled_call",
     "load_verified",
+    "matmul_precision",
     "resolve_device",
 ]

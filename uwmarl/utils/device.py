@@ -3,11 +3,16 @@
 Every entry point calls :func:`resolve_device` once and passes the result down as a plain
 argument; nothing below the entry points reads ``device`` from a config. The CLI precheck calls it
 too, so a bad value exits with status 2 before any work.
+
+Also the float32 matrix-product precision a learner's update runs under (:func:`matmul_precision`,
+``algorithm.matmul_precision``).
 """
 
 from __future__ import annotations
 
+import contextlib
 import re
+from collections.abc import Iterator
 
 import torch
 
@@ -57,3 +62,32 @@ def set_rng_state(state: dict, device: torch.device | str) -> None:
     device = torch.device(device)
     if device.type == "cuda" and "cuda" in state:
         torch.cuda.set_rng_state(state["cuda"].cpu(), device)
+
+
+#: torch's float32 matrix-product precisions (:func:`torch.set_float32_matmul_precision`):
+#: ``highest`` exact float32; ``high`` TF32 on CUDA (float32 on a CPU); ``medium`` bfloat16
+#: products with float32 accumulation (CUDA, and CPUs whose oneDNN has bfloat16, e.g. AMX).
+MATMUL_PRECISIONS = ("highest", "high", "medium")
+
+
+def check_matmul_precision(name: str, key: str = "algorithm.matmul_precision") -> str:
+    """``name`` if it is one of :data:`MATMUL_PRECISIONS`, else a one-line ConfigError naming
+    ``key``."""
+    if name not in MATMUL_PRECISIONS:
+        raise ConfigError(f"{key}={name!r}: must be one of {', '.join(MATMUL_PRECISIONS)}")
+    return name
+
+
+@contextlib.contextmanager
+def matmul_precision(name: str) -> Iterator[None]:
+    """Run the block with float32 matrix products at precision ``name``, then restore the
+    process's setting (what the rest of the process computes is unchanged)."""
+    prev = torch.get_float32_matmul_precision()
+    if name == prev:
+        yield
+        return
+    torch.set_float32_matmul_precision(name)
+    try:
+        yield
+    finally:
+        torch.set_float32_matmul_precision(prev)

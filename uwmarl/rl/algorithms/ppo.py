@@ -19,7 +19,8 @@ from uwmarl.keys import ACTION, DONE, LOG_PROB, REWARD, TERMINATED, V_VALUE
 from uwmarl.rl.learner import check_finite, prepare_batch
 from uwmarl.rl.nets import make_actor, make_value
 from uwmarl.rl.registry import register_algorithm
-from uwmarl.utils import ConfigError
+from uwmarl.utils import ConfigError, matmul_precision
+from uwmarl.utils.device import check_matmul_precision
 
 
 class PPOLearner:
@@ -45,8 +46,10 @@ class PPOLearner:
         critic_coef: float,
         grad_clip: float | None,
         reward_scale: float,
+        matmul_precision: str = "highest",
         device: torch.device | str = "cpu",
     ) -> None:
+        self.matmul_precision = check_matmul_precision(matmul_precision)
         if ppo_epochs < 1:
             raise ConfigError(f"algorithm.ppo_epochs={ppo_epochs} must be >= 1")
         self.n_agents = n_agents
@@ -85,6 +88,10 @@ class PPOLearner:
 
     def observe(self, batch: TensorDictBase) -> dict[str, float]:
         """GAE on the batch (B, T), then ``ppo_epochs`` x minibatch updates; mean losses."""
+        with matmul_precision(self.matmul_precision):
+            return self._observe(batch)
+
+    def _observe(self, batch: TensorDictBase) -> dict[str, float]:
         self.frames += batch.numel()
         batch = prepare_batch(batch, reward_scale=self.reward_scale, team=False)
         with torch.no_grad():
@@ -146,4 +153,5 @@ def build_ppo(params, *, obs_dim: int, action_spec, n_agents: int, device="cpu")
         ppo_epochs=params.ppo_epochs, batch_size=params.batch_size,
         entropy_coef=params.entropy_coef, critic_coef=params.critic_coef,
         grad_clip=params.grad_clip, reward_scale=params.reward_scale,
+        matmul_precision=params.matmul_precision,
     )  # fmt: skip
