@@ -177,3 +177,31 @@ def test_shared_critic_needs_centralised_per_auv_critics():
         _learner("isac", 2, env, share_critic_params=True)
     with pytest.raises(ConfigError, match="share_critic_params"):
         _learner("masac", 2, env, share_critic_params=True, team_critic=True)
+
+
+@pytest.mark.parametrize("name, n", [*SAC_FAMILY, ("ppo", 1)])
+def test_matmul_precision_is_scoped_to_the_update(name, n, monkeypatch):
+    """``algorithm.matmul_precision``: the update runs under it, and the process's own setting
+    is back when the update returns (acting and evaluation keep theirs)."""
+    seen = []
+    real = torch.nn.functional.linear
+
+    def spy(*args, **kwargs):
+        seen.append(torch.get_float32_matmul_precision())
+        return real(*args, **kwargs)
+
+    env, td = _batch(n)
+    learner = _learner(name, n, env, matmul_precision="medium", **({"ppo_epochs": 1}
+                                                                    if name == "ppo" else {}))
+    before = torch.get_float32_matmul_precision()
+    monkeypatch.setattr(torch.nn.functional, "linear", spy)
+    if name == "ppo":
+        with torch.no_grad():
+            td = env.rollout(8, learner.actor, break_when_any_done=False)
+        seen.clear()
+        learner.observe(td)
+    else:
+        learner.buffer.extend(td.reshape(-1).select(*STORED_KEYS))
+        learner.update()
+    assert seen and set(seen) == {"medium"}
+    assert torch.get_float32_matmul_precision() == before
