@@ -62,6 +62,18 @@ def test_every_scenario_is_held_out_from_training():
                 assert len(env.obstacles_m) == len(train_env.obstacles_m)
 
 
+def test_evasive_scenario_pins_its_own_target_behaviour():
+    """A base config with a mixed evasive batch (``env.target.flee_fraction`` < 1) still gives
+    the suite's evasive scenario: every target flees, at the suite's speed and radius."""
+    base = to_object(compose("env.target.motion=evasive", "env.target.flee_fraction=0.5",
+                             "env.target.speed_mps=1.0", config="uwmarl_eval").env)
+    s = SuiteConfig()
+    (b,) = SCENARIOS["evasive"](base, s)
+    t = b.env.target
+    assert (t.motion, t.flee_fraction) == ("evasive", 1.0)
+    assert (t.speed_mps, t.flee_radius_m) == (s.evasive_speed_mps, s.flee_radius_m)
+
+
 def test_layouts_are_valid_distinct_and_seeded():
     base = EnvConfig()
     s = SuiteConfig(n_layouts=6)
