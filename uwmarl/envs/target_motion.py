@@ -188,11 +188,8 @@ class EvasiveMotion(TargetMotion):
         dist = rel.norm(dim=-1)
         near = dist.argmin(-1, keepdim=True)
         away = rel.gather(-2, near.unsqueeze(-1).expand(-1, 1, 2)).squeeze(-2)
-        flee = dist.gather(-1, near) < self.flee_radius  # (B, 1)
-        if self.flee_fraction < 1.0:
-            b = flee.shape[0]
-            rows = torch.arange(b, device=flee.device).unsqueeze(-1)
-            flee = flee & (rows < round(self.flee_fraction * b))
+        flee = dist.gather(-1, near) < self.flee_radius  # (B, 1), a fresh tensor
+        flee[round(self.flee_fraction * flee.shape[0]):] = False  # the rows that only wander
         wander = _unit(state["goal"] - state["pos"])
         return torch.where(flee, _unit(away), wander)
 

@@ -70,11 +70,12 @@ def set_rng_state(state: dict, device: torch.device | str) -> None:
 MATMUL_PRECISIONS = ("highest", "high", "medium")
 
 
-def check_matmul_precision(name: str, key: str = "algorithm.matmul_precision") -> str:
+def check_matmul_precision(name: str) -> str:
     """``name`` if it is one of :data:`MATMUL_PRECISIONS`, else a one-line ConfigError naming
-    ``key``."""
+    ``algorithm.matmul_precision``."""
     if name not in MATMUL_PRECISIONS:
-        raise ConfigError(f"{key}={name!r}: must be one of {', '.join(MATMUL_PRECISIONS)}")
+        raise ConfigError(f"algorithm.matmul_precision={name!r}: must be one of "
+                          f"{', '.join(MATMUL_PRECISIONS)}")  # fmt: skip
     return name
 
 
