@@ -66,6 +66,25 @@ def test_bad_input_is_one_line_naming_the_key(tmp_path):
                              tmp_path / "w"))  # fmt: skip
 
 
+def test_a_checkpoint_predating_an_algorithm_key_resumes_at_its_default(tmp_path):
+    """A checkpoint written before an ``algorithm.*`` key existed holds no value for it: it
+    resumes when this run keeps the key's schema default (the behaviour it was trained with) and
+    is refused, naming the key, when this run sets another value."""
+    from uwmarl.utils.io import atomic_torch_save
+
+    train(**train_kwargs(compose("train.epochs=1", "train.eval_every=0"), tmp_path / "m"))
+    state = load_checkpoint(tmp_path / "m" / CHECKPOINT)
+    assert state["algorithm"].pop("matmul_precision") == "highest"  # the schema default
+    atomic_torch_save(state, tmp_path / "old" / CHECKPOINT)
+    with pytest.raises(ConfigError, match=r"algorithm keys differ: \['matmul_precision'\]"):
+        train(**train_kwargs(compose("train.epochs=2", "train.eval_every=0",
+                                     "algorithm.matmul_precision=medium"),
+                             tmp_path / "x", resume=tmp_path / "old" / CHECKPOINT))  # fmt: skip
+    train(**train_kwargs(compose("train.epochs=2", "train.eval_every=0"), tmp_path / "r",
+                         resume=tmp_path / "old" / CHECKPOINT))  # fmt: skip
+    assert load_checkpoint(tmp_path / "r" / CHECKPOINT)["epoch"] == 2
+
+
 def test_heuristic_warmup_runs_and_is_off_policy_only(tmp_path):
     """``train.warmup_policy=heuristic`` (noise 0): every warm-up frame in the replay buffer holds
     the scripted tracker's action on its stored observation (uniform random warm-up does not);

@@ -9,17 +9,21 @@ the env the policy was trained in.
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import torch
 
 from uwmarl.envs.scene import OBS_LAYOUT_KEYS
+from uwmarl.rl.config import AlgorithmConfig
 from uwmarl.utils import ConfigError
 from uwmarl.utils.device import rng_state
 from uwmarl.utils.io import load_artifact, stamp
 
 CHECKPOINT = "checkpoint.pt"
 KIND = "uwmarl.training-checkpoint"
+ALGORITHM_DEFAULTS = dataclasses.asdict(AlgorithmConfig())
+"""Every ``algorithm.*`` key at its schema default: the value of a key a checkpoint predates."""
 
 
 def spec_sizes(env) -> tuple[int, object]:
@@ -67,9 +71,12 @@ def check_resumable(state: dict, path, *, algo_dict: dict, env_cfg, n_agents: in
                     epochs: int) -> None:
     """ConfigError naming the differing setting unless ``state`` (read from ``path``) continues
     this run: same algorithm config and AUV count, same observation layout (obstacle count,
-    near-field and team-mate motion blocks), same action mode, and fewer epochs than ``epochs``."""
-    if state["env"]["n_agents"] != n_agents or state["algorithm"] != algo_dict:
-        diff = sorted(k for k in algo_dict if state["algorithm"].get(k) != algo_dict[k])
+    near-field and team-mate motion blocks), same action mode, and fewer epochs than ``epochs``.
+    An algorithm key the checkpoint predates holds its schema default there (a run written
+    before the key existed ran with that behaviour)."""
+    was = {**ALGORITHM_DEFAULTS, **state["algorithm"]}
+    if state["env"]["n_agents"] != n_agents or was != algo_dict:
+        diff = sorted(k for k in algo_dict if was.get(k) != algo_dict[k])
         raise ConfigError(f"checkpoint {path} does not match this run "
                           f"(algorithm keys differ: {diff or ['n_agents']})")  # fmt: skip
     layout = {"obstacles_m": (len(env_cfg.obstacles_m), len(state["env"]["obstacles_m"]))}
