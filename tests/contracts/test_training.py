@@ -7,7 +7,7 @@ from __future__ import annotations
 import pytest
 import torch
 
-from tests.helpers import compose, train_kwargs
+from tests.helpers import compose, to_object, train_kwargs
 from uwmarl.rl.checkpoint import CHECKPOINT, load_checkpoint
 from uwmarl.rl.registry import algorithm_spec, resolve_n_agents
 from uwmarl.rl.train import train
@@ -83,6 +83,37 @@ def test_a_checkpoint_predating_an_algorithm_key_resumes_at_its_default(tmp_path
     train(**train_kwargs(compose("train.epochs=2", "train.eval_every=0"), tmp_path / "r",
                          resume=tmp_path / "old" / CHECKPOINT))  # fmt: skip
     assert load_checkpoint(tmp_path / "r" / CHECKPOINT)["epoch"] == 2
+
+
+def test_policy_snapshots_hold_the_epochs_policy_and_do_not_resume(tmp_path):
+    """``train.snapshot_every=k``: every k-th epoch's policy is kept in ``snapshots/``, without
+    optimisers or replay buffer; the last one acts exactly like the final checkpoint (same
+    actions on the same observations) and resuming from one is a one-line error."""
+    from uwmarl.envs import AUVTrackingEnv
+    from uwmarl.keys import ACTION
+    from uwmarl.rl.checkpoint import snapshot_path
+    from uwmarl.rl.suite import checkpoint_policy_under_test
+
+    cfg = compose("train.epochs=2", "train.eval_every=0", "train.snapshot_every=1")
+    train(**train_kwargs(cfg, tmp_path / "m"))
+    assert sorted(p.name for p in (tmp_path / "m" / "snapshots").glob("*.pt")) == [
+        "epoch_0001.pt", "epoch_0002.pt"]
+    snap = load_checkpoint(snapshot_path(tmp_path / "m", 2))
+    full = load_checkpoint(tmp_path / "m" / CHECKPOINT)
+    assert snap["epoch"] == full["epoch"] == 2
+    assert "buffer" not in snap["learner"] and "optimisers" not in snap["learner"]
+    size = snapshot_path(tmp_path / "m", 2).stat().st_size
+    assert size < (tmp_path / "m" / CHECKPOINT).stat().st_size / 2
+    env = AUVTrackingEnv(to_object(cfg.env), num_envs=4, seed=3)
+    td = env.reset()
+    acts = [checkpoint_policy_under_test(p).make(env)(td.clone()).get(ACTION)
+            for p in (snapshot_path(tmp_path / "m", 2), tmp_path / "m" / CHECKPOINT)]
+    assert torch.equal(acts[0], acts[1])
+    first = checkpoint_policy_under_test(snapshot_path(tmp_path / "m", 1)).make(env)
+    assert not torch.equal(first(td.clone()).get(ACTION), acts[1])
+    with pytest.raises(ConfigError, match=r"epoch_0002.pt is a policy snapshot .*checkpoint.pt"):
+        train(**train_kwargs(compose("train.epochs=3", "train.eval_every=0"), tmp_path / "r",
+                             resume=snapshot_path(tmp_path / "m", 2)))  # fmt: skip
 
 
 def test_heuristic_warmup_runs_and_is_off_policy_only(tmp_path):

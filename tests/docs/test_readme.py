@@ -15,6 +15,7 @@
 
 from __future__ import annotations
 
+import fnmatch
 import importlib
 import re
 import shlex
@@ -93,7 +94,7 @@ JOB = {"uwmarl-field": "field", "uwmarl-localize": "localize",
        "uwmarl-localize-figures": "localize", "uwmarl-train": "train", "uwmarl-eval": "eval",
        "uwmarl-train-figures": "train_figures", "uwmarl-pipeline": "pipeline"}  # fmt: skip
 # What a run folder of each job holds that another command may read, besides the folder itself.
-ARTEFACTS = {"train": ("checkpoint.pt",),
+ARTEFACTS = {"train": ("checkpoint.pt", "best.pt", "snapshots/epoch_*.pt"),
              "localize": ("checkpoints/best.pt", "checkpoints/last.pt"),
              "pipeline": ("policy/checkpoint.pt", "localizer/checkpoints/best.pt")}  # fmt: skip
 READ_KEYS = ("checkpoint", "checkpoints", "resume", "runs", "localizer.checkpoint",
@@ -270,7 +271,8 @@ def _written() -> list[tuple[list, tuple[str, ...]]]:
 
 
 def _match(path: list[str], pattern: list) -> bool:
-    """``path`` (a placeholder segment standing for one folder or more) against ``pattern``."""
+    """``path`` (a placeholder segment standing for one folder or more) against ``pattern``
+    (segments: names, shell patterns like ``epoch_*.pt``, or predicates)."""
     if not path:
         return not pattern
     if PH in path[0] or path[0] == "PATH":
@@ -278,7 +280,8 @@ def _match(path: list[str], pattern: list) -> bool:
     if not pattern:
         return False
     head = pattern[0]
-    return (head(path[0]) if callable(head) else head == path[0]) and _match(path[1:], pattern[1:])
+    return ((head(path[0]) if callable(head) else fnmatch.fnmatchcase(path[0], head))
+            and _match(path[1:], pattern[1:]))  # fmt: skip
 
 
 def _read_paths(cmd: Command) -> list[str]:

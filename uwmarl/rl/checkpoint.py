@@ -46,6 +46,23 @@ def checkpoint_state(learner, *, algorithm: dict, env: dict, epoch: int, history
     }, KIND)  # fmt: skip
 
 
+SNAPSHOTS = "snapshots"
+#: the learner entries a policy snapshot leaves out (only resuming reads them)
+TRAINING_ONLY = ("optimisers", "buffer")
+
+
+def snapshot_path(out_dir: str | Path, epoch: int) -> Path:
+    """Where the policy snapshot of ``epoch`` goes in a run folder."""
+    return Path(out_dir) / SNAPSHOTS / f"epoch_{epoch:04d}.pt"
+
+
+def policy_snapshot(state: dict) -> dict:
+    """A checkpoint ``state`` without what only resuming needs (optimisers, replay buffer):
+    evaluation reads it like a checkpoint; :func:`check_resumable` refuses it."""
+    learner = {k: v for k, v in state["learner"].items() if k not in TRAINING_ONLY}
+    return {**state, "learner": learner}
+
+
 def load_checkpoint(path: str | Path, *, algorithm: str | None = None,
                     device: torch.device | str = "cpu") -> dict:
     """A verified checkpoint, its tensors mapped to ``device`` (a checkpoint written on any
@@ -74,6 +91,9 @@ def check_resumable(state: dict, path, *, algo_dict: dict, env_cfg, n_agents: in
     near-field and team-mate motion blocks), same action mode, and fewer epochs than ``epochs``.
     An algorithm key the checkpoint predates holds its schema default there (a run written
     before the key existed ran with that behaviour)."""
+    if any(k not in state["learner"] for k in TRAINING_ONLY):
+        raise ConfigError(f"checkpoint {path} is a policy snapshot (no optimiser or replay "
+                          f"state): resume from the run's {CHECKPOINT}")  # fmt: skip
     was = {**ALGORITHM_DEFAULTS, **state["algorithm"]}
     if state["env"]["n_agents"] != n_agents or was != algo_dict:
         diff = sorted(k for k in algo_dict if was.get(k) != algo_dict[k])

@@ -152,6 +152,11 @@ class TrainConfig:
     contact and per site exit; ``uwmarl.rl.train.SELECTION``); ``null``: only the last one."""
     figure_every: int = 5
     """Write an eval trajectory figure to TensorBoard every k epochs (0 = never; 5: every eval)."""
+    snapshot_every: int = 0
+    """Also keep the policy every k epochs as ``snapshots/epoch_<k>.pt`` (0 = never): the
+    networks without optimisers or replay buffer (a few hundred kB; ``checkpoint.pt`` holds the
+    buffer), for evaluating one run at several budgets (``uwmarl-eval checkpoint=...``); a
+    snapshot does not resume."""
     threads: int = 1
     """torch threads (intra-op); 1 is fastest on a small, shared CPU."""
     progress: bool = True
@@ -160,7 +165,7 @@ class TrainConfig:
     RANGES: ClassVar[dict[str, str]] = {
         "epochs": "[1,)", "num_envs": "[1,)", "steps_per_epoch": "[1,)", "steps_per_batch": "[1,)",
         "warmup_noise": "[0,)", "eval_every": "[0,)", "eval_seeds": "[1,)", "figure_every": "[0,)",
-        "threads": "[1,)"}  # fmt: skip
+        "snapshot_every": "[0,)", "threads": "[1,)"}  # fmt: skip
 
 
 @dataclass

@@ -31,6 +31,8 @@ from uwmarl.rl.checkpoint import (
     check_resumable,
     checkpoint_state,
     load_checkpoint,
+    policy_snapshot,
+    snapshot_path,
     spec_sizes,
 )
 from uwmarl.rl.evaluate import WARMUP, eval_env_config, seeded_episode_rows
@@ -223,6 +225,7 @@ def train(
     warmup_noise: float = 0.3,
     eval_seeds: int = 1,
     select: str | None = None,
+    snapshot_every: int = 0,
     out_dir: str | Path,
     resume: str | Path | None = None,
     logger=None,
@@ -243,6 +246,9 @@ def train(
     epoch uses) the score goes into the row (``select/score``) and, when it beats every earlier
     one, the checkpoint is also written as ``best.pt`` (``select/best_epoch``: its epoch). The
     evaluation draws on the eval env's own generator only, so selection leaves training as it is.
+
+    ``snapshot_every``: every k epochs the policy also goes to ``snapshots/epoch_<k>.pt``
+    (:func:`~uwmarl.rl.checkpoint.policy_snapshot`; 0 = never).
     """
     out, ckpt = Path(out_dir), Path(out_dir) / CHECKPOINT
     check_schedule(epochs=epochs, steps_per_epoch=steps_per_epoch, steps_per_batch=steps_per_batch)
@@ -309,6 +315,8 @@ def train(
         atomic_torch_save(state, ckpt)
         if improved:
             atomic_torch_save(state, out / BEST)
+        if snapshot_every and (epoch + 1) % snapshot_every == 0:
+            atomic_torch_save(policy_snapshot(state), snapshot_path(out, epoch + 1))
         atomic_write_json(out / "history.json", history)
         log_row(logger, row, learner.frames)
         if bar is not None:
@@ -371,4 +379,5 @@ def loop_arguments(train_cfg, eval_cfg) -> dict:
         eval_horizon=eval_cfg.max_steps, figure_every=train_cfg.figure_every,
         warmup_policy=train_cfg.warmup_policy, warmup_noise=train_cfg.warmup_noise,
         eval_seeds=train_cfg.eval_seeds, select=train_cfg.select, progress=train_cfg.progress,
+        snapshot_every=train_cfg.snapshot_every,
     )  # fmt: skip
