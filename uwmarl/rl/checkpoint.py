@@ -57,10 +57,11 @@ def snapshot_path(out_dir: str | Path, epoch: int) -> Path:
 
 
 def policy_snapshot(state: dict) -> dict:
-    """A checkpoint ``state`` without what only resuming needs (optimisers, replay buffer):
-    evaluation reads it like a checkpoint; :func:`check_resumable` refuses it."""
+    """A checkpoint ``state`` without what only resuming needs (optimisers, replay buffer),
+    marked ``snapshot``: evaluation reads it like a checkpoint; :func:`check_resumable` refuses
+    it."""
     learner = {k: v for k, v in state["learner"].items() if k not in TRAINING_ONLY}
-    return {**state, "learner": learner}
+    return {**state, "learner": learner, "snapshot": True}
 
 
 def load_checkpoint(path: str | Path, *, algorithm: str | None = None,
@@ -91,7 +92,7 @@ def check_resumable(state: dict, path, *, algo_dict: dict, env_cfg, n_agents: in
     near-field and team-mate motion blocks), same action mode, and fewer epochs than ``epochs``.
     An algorithm key the checkpoint predates holds its schema default there (a run written
     before the key existed ran with that behaviour)."""
-    if any(k not in state["learner"] for k in TRAINING_ONLY):
+    if state.get("snapshot", False):
         raise ConfigError(f"checkpoint {path} is a policy snapshot (no optimiser or replay "
                           f"state): resume from the run's {CHECKPOINT}")  # fmt: skip
     was = {**ALGORITHM_DEFAULTS, **state["algorithm"]}

@@ -154,9 +154,9 @@ class TrainConfig:
     """Write an eval trajectory figure to TensorBoard every k epochs (0 = never; 5: every eval)."""
     snapshot_every: int = 0
     """Also keep the policy every k epochs as ``snapshots/epoch_<k>.pt`` (0 = never): the
-    networks without optimisers or replay buffer (a few hundred kB; ``checkpoint.pt`` holds the
-    buffer), for evaluating one run at several budgets (``uwmarl-eval checkpoint=...``); a
-    snapshot does not resume."""
+    networks without optimisers or replay buffer (under 1 MB at the recipes' sizes against
+    ~33 MB for ``checkpoint.pt`` with its buffer), for evaluating one run at several budgets
+    (``uwmarl-eval checkpoint=...``); a snapshot does not resume."""
     threads: int = 1
     """torch threads (intra-op); 1 is fastest on a small, shared CPU."""
     progress: bool = True
