@@ -39,3 +39,29 @@ def test_command_roots_compose(root, profile):
     importlib.import_module("uwmarl.cli.pipeline")  # registers the pipeline schema
     cfg = compose(config=root, profile=profile)
     assert "env" in cfg and "algorithm" in cfg
+
+
+RECIPES = sorted(f.stem for f in (CONF / "recipe").glob("*.yaml"))
+ALGORITHMS = sorted(f.stem for f in (CONF / "algorithm").glob("*.yaml"))
+
+
+@pytest.mark.parametrize("recipe", RECIPES)
+@pytest.mark.parametrize("algorithm", ALGORITHMS)
+def test_every_recipe_builds_every_algorithms_learner(recipe, algorithm):
+    """The Figs 6-7 sweep runs every algorithm under one recipe: each pairing composes and builds
+    its env and learner, so no key a recipe sets is refused by an algorithm it was not tuned on
+    (a recipe sharing critics once stopped ``isac`` and ``sac`` before their first epoch)."""
+    import dataclasses
+
+    from uwmarl.config import to_object
+    from uwmarl.envs import AUVTrackingEnv
+    from uwmarl.rl.checkpoint import spec_sizes
+    from uwmarl.rl.registry import build_learner, resolve_n_agents
+
+    cfg = compose(f"recipe={recipe}", f"algorithm={algorithm}", "env=train", profile="default")
+    algo, env_cfg = to_object(cfg.algorithm), to_object(cfg.env)
+    n = resolve_n_agents(algo.name, algo.n_agents, env_cfg.n_agents)
+    env = AUVTrackingEnv(dataclasses.replace(env_cfg, n_agents=n), num_envs=2, seed=0)
+    obs_dim, spec = spec_sizes(env)
+    learner = build_learner(algo, obs_dim=obs_dim, action_spec=spec, n_agents=n)
+    assert learner.n_agents == n == (1 if algorithm in ("sac", "ppo") else env_cfg.n_agents)

@@ -171,12 +171,39 @@ def test_shared_critic_reads_the_joint_input_in_each_auvs_order(fast):
     assert n_shared * 2 == n_own
 
 
-def test_shared_critic_needs_centralised_per_auv_critics():
-    env = _env(2)
-    with pytest.raises(ConfigError, match="share_critic_params"):
-        _learner("isac", 2, env, share_critic_params=True)
-    with pytest.raises(ConfigError, match="share_critic_params"):
-        _learner("masac", 2, env, share_critic_params=True, team_critic=True)
+@pytest.mark.parametrize("fast", [False, True])
+def test_shared_decentralised_critic_is_one_network_of_each_auvs_own_pair(fast):
+    """``isac`` with ``share_critic_params=True``: one Q(o_i, a_i) network for both AUVs, so
+    swapping the AUVs swaps their values, AUV 1's action leaves AUV 0's value as it is, and the
+    critics hold half the parameters of one network per AUV (a recipe that shares critics then
+    runs every SAC-family algorithm)."""
+    env, td = _batch(2)
+    learner = _learner("isac", 2, env, share_critic_params=True, fast_update=fast)
+    inp = td.reshape(-1).select(OBS, ("agents", "action"))
+
+    def q_of(batch):
+        return learner.qvalue(batch.clone()).get(("agents", "state_action_value"))
+
+    q = q_of(inp)
+    assert not torch.allclose(q[:, 0], q[:, 1])
+    torch.testing.assert_close(q_of(inp.apply(lambda x: x.flip(1))), q.flip(1))
+    other = inp.clone()
+    other.get(("agents", "action"))[:, 1] *= -1
+    torch.testing.assert_close(q_of(other)[:, 0], q[:, 0])
+    assert not torch.allclose(q_of(other)[:, 1], q[:, 1])
+    n_shared = sum(p.numel() for p in learner.qvalue.parameters())
+    n_own = sum(p.numel() for p in _learner("isac", 2, env, fast_update=fast).qvalue.parameters())
+    assert n_shared * 2 == n_own
+    # one AUV: the shared critic is the one network sac has anyway
+    env1 = _env(1)
+    n_sac = [sum(p.numel() for p in _learner("sac", 1, env1, share_critic_params=s).qvalue
+                 .parameters()) for s in (False, True)]  # fmt: skip
+    assert n_sac[0] == n_sac[1]
+
+
+def test_shared_critic_is_not_a_team_critic():
+    with pytest.raises(ConfigError, match="share_critic_params.*team_critic"):
+        _learner("masac", 2, _env(2), share_critic_params=True, team_critic=True)
 
 
 @pytest.mark.parametrize("name, n", [*SAC_FAMILY, ("ppo", 1)])

@@ -34,7 +34,10 @@ class AlgorithmConfig:
     """Centralised critics: one network shared by the AUVs, AUV i reading every AUV's (o, a) in
     its own order (its own pair first), Q_i = Q(o_i, a_i, o_-i, a_-i), each trained on its own
     reward; the AUVs are alike, so each AUV's transitions train the one critic (BenchMARL shares
-    critic parameters by default). False: one critic network per AUV (eqs 37-42 as written)."""
+    critic parameters by default). Decentralised critics (``isac``, ``sac``): one Q(o_i, a_i)
+    network shared by the AUVs, so a recipe that shares critics applies to every SAC-family
+    algorithm. Not with ``team_critic``. False: one critic network per AUV (eqs 37-42 as
+    written)."""
     share_actor_params: bool = False
     """All AUVs use one actor network (parameter sharing); false: one actor per AUV."""
     hidden: int = 256

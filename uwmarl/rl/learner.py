@@ -167,10 +167,9 @@ class OffPolicyLearner:
                 f"algorithm.buffer_size={buffer_size}"
             )
         _check_loss_function(loss_function)
-        if share_critic_params and (team_critic or not centralised):
-            raise ConfigError("algorithm.share_critic_params=true needs centralised critics "
-                              "(algorithm.centralised_critic=true) and no team critic "
-                              "(algorithm.team_critic=false)")
+        if share_critic_params and team_critic:
+            raise ConfigError("algorithm.share_critic_params=true shares per-AUV critics: it "
+                              "needs algorithm.team_critic=false (a team critic is one already)")
         if n_step < 1:
             raise ConfigError(f"algorithm.n_step={n_step} must be >= 1")
         if updates_per_frame < 0:
@@ -182,10 +181,14 @@ class OffPolicyLearner:
         self.actor = make_actor(obs_dim=obs_dim, action_spec=action_spec, n_agents=n_agents,
                                 share_params=share_actor_params, hidden=hidden, depth=depth,
                                 stacked=fast_update)  # fmt: skip
+        # share_critic_params: the ego-ordered joint critic (centralised), or one Q(o_i, a_i)
+        # network for every AUV (decentralised: isac, sac)
         self.qvalue = make_qvalue(obs_dim=obs_dim, act_dim=action_spec.shape[-1],
                                   n_agents=n_agents, centralised=centralised or team_critic,
-                                  share_params=team_critic, hidden=hidden, depth=depth,
-                                  stacked=fast_update, ego=share_critic_params)  # fmt: skip
+                                  share_params=team_critic or (share_critic_params
+                                                               and not centralised),
+                                  hidden=hidden, depth=depth, stacked=fast_update,
+                                  ego=share_critic_params and centralised)  # fmt: skip
         # target entropy per AUV: log pi_i is per agent (..., N), so -A, not -N A as "auto" gives
         tgt_ent = -float(action_spec.shape[-1]) if target_entropy is None else target_entropy
         self.loss = SACLoss(

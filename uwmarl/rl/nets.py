@@ -168,9 +168,10 @@ def make_qvalue(
 
     ``centralised``: Q_i(x, a_1..a_N) with x = (o_1..o_N), every agent's input flattened (the
     MADDPG form of eqs 37-42); otherwise Q_i(o_i, a_i). ``share_params`` with ``centralised`` is a
-    single team critic (all outputs equal). ``ego`` (with ``centralised``): one network shared by
-    the AUVs, AUV i reading the joint input in its own order (:class:`_EgoJointMLP`), so the
-    outputs differ per AUV. Output (..., N, 1).
+    single team critic (all outputs equal); without it, one Q(o_i, a_i) network for every
+    agent. ``ego`` (with ``centralised``): one network shared by the AUVs, AUV i reading the joint
+    input in its own order (:class:`_EgoJointMLP`), so the outputs differ per AUV. Output
+    (..., N, 1).
     """
     if ego:
         if not centralised or share_params:
