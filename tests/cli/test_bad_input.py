@@ -16,12 +16,14 @@ import pytest
 import uwmarl.cli.pipeline  # noqa: F401 - registers the pipeline schema
 from uwmarl.cli._hydra import CONF_DIR, precheck, sweep_combinations
 
-T, E, L, P, F, FI = ("uwmarl_train", "uwmarl_eval", "uwmarl_localize", "uwmarl_pipeline", "config",
-                     "uwmarl_train_figures")  # fmt: skip
+T, E, L, P, F, FI, S = ("uwmarl_train", "uwmarl_eval", "uwmarl_localize", "uwmarl_pipeline",
+                        "config", "uwmarl_train_figures", "uwmarl_select")  # fmt: skip
 CASES = [
     # device (every command)
     (T, ["device=gpu"], "device=gpu: must be cpu, cuda, cuda:N or auto"),
     (E, ["device=gpu"], "device=gpu"),
+    (S, ["device=gpu"], "device=gpu"),
+    (S, ["eval.seeds=0"], "eval.seeds=0"),
     (L, ["device=cuda:x"], "device=cuda:x"),
     (P, ["device=gpu"], "device=gpu"),
     (F, ["device=tpu"], "device=tpu"),

@@ -80,6 +80,7 @@ BUDGET = {
     "uwmarl-localize-figures": (),
     "uwmarl-train": ("profile=quick",),
     "uwmarl-eval": ("profile=quick",),
+    "uwmarl-select": ("profile=quick", "eval.seeds=1"),
     "uwmarl-train-figures": (),
     "uwmarl-pipeline": ("profile=quick", "eval.seeds=1"),
 }  # fmt: skip
@@ -87,17 +88,19 @@ SUITE_BUDGET = ("suite.episodes=2", "suite.horizon=20", "suite.n_layouts=1")
 
 # Each console script: its Hydra root config and the job name its run folders are named after.
 CONFIG = {"uwmarl-train": "uwmarl_train", "uwmarl-eval": "uwmarl_eval",
+          "uwmarl-select": "uwmarl_select",
           "uwmarl-pipeline": "uwmarl_pipeline", "uwmarl-train-figures": "uwmarl_train_figures",
           "uwmarl-localize": "uwmarl_localize",
           "uwmarl-localize-figures": "uwmarl_localize_figures"}
 JOB = {"uwmarl-field": "field", "uwmarl-localize": "localize",
        "uwmarl-localize-figures": "localize", "uwmarl-train": "train", "uwmarl-eval": "eval",
-       "uwmarl-train-figures": "train_figures", "uwmarl-pipeline": "pipeline"}  # fmt: skip
+       "uwmarl-select": "select", "uwmarl-train-figures": "train_figures",
+       "uwmarl-pipeline": "pipeline"}  # fmt: skip
 # What a run folder of each job holds that another command may read, besides the folder itself.
 ARTEFACTS = {"train": ("checkpoint.pt", "best.pt", "snapshots/epoch_*.pt"),
-             "localize": ("checkpoints/best.pt", "checkpoints/last.pt"),
+             "localize": ("checkpoints/best.pt", "checkpoints/last.pt"), "select": ("best.pt",),
              "pipeline": ("policy/checkpoint.pt", "localizer/checkpoints/best.pt")}  # fmt: skip
-READ_KEYS = ("checkpoint", "checkpoints", "resume", "runs", "localizer.checkpoint",
+READ_KEYS = ("checkpoint", "checkpoints", "resume", "runs", "run", "localizer.checkpoint",
              "localizer.runs", "pipeline.localizer_checkpoint", "pipeline.policy_checkpoint",
              "env.source.localizer.checkpoint")  # fmt: skip
 PH = "PLACEHOLDER"  # stands for a README placeholder: <time>, <seed 0>, PATH, ...

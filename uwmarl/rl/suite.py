@@ -204,7 +204,14 @@ class PolicyUnderTest:
 def checkpoint_policy_under_test(path, device: torch.device | str = "cpu") -> PolicyUnderTest:
     """A training checkpoint's deterministic actor on ``device`` (the checkpoint, written on any
     device, is mapped there), with its AUV count and action space."""
-    state = load_checkpoint(path, device=device)
+    return state_policy_under_test(load_checkpoint(path, device=device), str(path),
+                                   device=device)  # fmt: skip
+
+
+def state_policy_under_test(state: dict, source: str,
+                            device: torch.device | str = "cpu") -> PolicyUnderTest:
+    """As :func:`checkpoint_policy_under_test`, for a checkpoint already loaded (on ``device``)
+    from ``source``."""
     trained = state["env"]
     n, k = trained["n_agents"], len(trained["obstacles_m"])
     mode, scale = trained_action_space(state)
@@ -223,7 +230,7 @@ def checkpoint_policy_under_test(path, device: torch.device | str = "cpu") -> Po
         return cache["actor"]
 
     layout = {key: trained.get(key, default) for key, default in OBS_LAYOUT_KEYS.items()}
-    return PolicyUnderTest(algo.name, n, make, mode, scale, n_obstacles=k, source=str(path),
+    return PolicyUnderTest(algo.name, n, make, mode, scale, n_obstacles=k, source=source,
                            obs_layout=layout)
 
 

@@ -1,0 +1,45 @@
+"""``uwmarl-select``: checkpoint selection again, after training, on more validation episodes.
+
+    uwmarl-select run=outputs/train/<time>                          # the run's own validation
+    uwmarl-select run=outputs/train/<time> eval.episodes=64 eval.seeds=2 first_epoch=100
+
+Every ``snapshots/epoch_<k>.pt`` of the run (``train.snapshot_every=k``) runs ``eval.episodes``
+parallel episodes per seed for ``eval.seeds`` seeds from ``eval.seed`` on the run's own training
+scenario without respawns, and is scored by the ``select`` rule (the run's ``train.select`` if
+not given); see :mod:`uwmarl.rl.reselect`. The run folder is left as it is; this command's own
+folder gets ``selection.md`` (one row per snapshot, with the in-training score where there is
+one), ``selection.json``, ``metrics.json`` and ``best.pt`` (the best snapshot, for
+``uwmarl-eval suite=default checkpoint=<folder>/best.pt``).
+"""
+
+from __future__ import annotations
+
+import torch
+from omegaconf import DictConfig
+
+from uwmarl.cli._hydra import cli, run_dir
+from uwmarl.config import to_object
+from uwmarl.rl.reselect import reselect
+from uwmarl.utils import ConfigError
+from uwmarl.utils.device import resolve_device
+
+
+def task(cfg: DictConfig) -> None:
+    if not cfg.get("run"):
+        raise ConfigError("run= is required: the PATH of a training run folder with snapshots/")
+    if int(cfg.first_epoch) < 1:
+        raise ConfigError(f"first_epoch={cfg.first_epoch} must be >= 1")
+    device = resolve_device(cfg.device)
+    torch.set_num_threads(int(cfg.train.threads))
+    ecfg = to_object(cfg.eval)
+    m = reselect(str(cfg.run), run_dir(), rule=cfg.get("select"), episodes=ecfg.episodes,
+                 seed=ecfg.seed, seeds=ecfg.seeds, horizon=ecfg.max_steps,
+                 first_epoch=int(cfg.first_epoch), device=device)  # fmt: skip
+    print(f"best: epoch {m['best_epoch']} of {m['snapshots']} snapshots, {m['select']} score "
+          f"{m['best_score']:.3f} over {m['episodes']} episodes")
+
+
+main = cli(task, config_name="uwmarl_select")
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,154 @@
+"""Checkpoint selection after training: every policy snapshot of a run scored again on its own
+validation episodes, as many as wanted (``uwmarl-select``).
+
+In training, ``train.select`` scores each in-training evaluation (``eval.episodes`` x
+``train.eval_seeds`` episodes of the training scenario without respawns, seeds from ``eval.seed``)
+and keeps the best epoch as ``best.pt``. With 24 episodes that score is noisy (a contact rate of
+0.1 per episode is 2-3 episodes), and the policy changes from one evaluation to the next as much
+as between seeds. With ``train.snapshot_every=k`` a run keeps every k-th epoch's policy, so the
+selection can be made again afterwards on a larger validation set, without training again:
+
+* the validation env is the run's own training env config (read from each snapshot), with the
+  respawn on approach off (:func:`uwmarl.rl.evaluate.eval_env_config`), the policy's AUV count,
+  observation layout and action space;
+* ``episodes`` parallel episodes per seed, ``seeds`` seeds from ``seed`` (``eval.*``; the
+  defaults repeat the in-training validation of ``recipe=scratch_v2``: 8 x 3 from 10000, which
+  reproduces its scores exactly), the deterministic policy, the score a
+  :data:`uwmarl.rl.train.SELECTION` rule;
+* the best snapshot (the earliest of equal scores, as in training) is copied as ``best.pt``.
+
+Validation seeds are the evaluation's (``eval.seed``), so neither a training stream nor a suite
+stream is used: the suite stays held out from the selection.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import torch
+from omegaconf import OmegaConf
+from omegaconf.errors import OmegaConfBaseException
+
+from uwmarl.envs.config import EnvConfig
+from uwmarl.rl.checkpoint import SNAPSHOTS, load_checkpoint
+from uwmarl.rl.evaluate import seeded_episode_rows
+from uwmarl.rl.metrics import summarise
+from uwmarl.rl.suite import policy_env, state_policy_under_test
+from uwmarl.rl.train import BEST, SELECTION
+from uwmarl.utils import ConfigError
+from uwmarl.utils.io import atomic_torch_save, atomic_write_json, atomic_write_text
+
+#: columns of ``selection.md``: (metric key, header, format)
+COLUMNS = (("track_ratio", "track ratio (any)", ".3f"), ("track_ratio_all", "(all)", ".3f"),
+           ("collisions", "contacts / ep.", ".3f"), ("exits", "site exits / ep.", ".3f"))
+
+
+def snapshot_files(run: str | Path, first_epoch: int = 1) -> list[Path]:
+    """The run's ``snapshots/epoch_<k>.pt`` from epoch ``first_epoch`` on, by epoch; ConfigError
+    naming the folder when there are none."""
+    run = Path(run)
+    if not run.is_dir():
+        raise ConfigError(f"run={run}: no such run folder")
+    files = sorted((run / SNAPSHOTS).glob("epoch_*.pt"))
+    files = [f for f in files if int(f.stem.split("_")[1]) >= first_epoch]
+    if not files:
+        raise ConfigError(f"run={run} holds no policy snapshot from epoch {first_epoch} on "
+                          f"({run / SNAPSHOTS}/epoch_*.pt: train with train.snapshot_every=k)")
+    return files
+
+
+def training_env_config(state: dict, path) -> EnvConfig:
+    """The env config a checkpoint was trained on, as the schema types it."""
+    try:
+        return OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(EnvConfig),
+                                                   state["env"]))  # fmt: skip
+    except OmegaConfBaseException as exc:
+        first = str(exc).splitlines()[0]
+        raise ConfigError(f"{path}: its env config does not fit this version ({first})") from exc
+
+
+def run_rule(run: Path) -> str | None:
+    """``train.select`` of a run (its ``run.json``), or None."""
+    try:
+        hp = json.loads((run / "run.json").read_text())["hparams"]
+    except (OSError, ValueError, KeyError):
+        return None
+    rule = hp.get("train.select")
+    return None if rule in (None, "None", "") else str(rule)
+
+
+def score_snapshot(path: Path, *, rule: str, episodes: int, seed: int, seeds: int,
+                   horizon: int | None, device: torch.device | str = "cpu") -> dict:
+    """One snapshot's validation metrics (the un-prefixed means of
+    :func:`uwmarl.rl.metrics.summarise`), its ``epoch`` and ``score``."""
+    state = load_checkpoint(path, device=device)
+    policy = state_policy_under_test(state, str(path), device=device)
+    env_cfg = training_env_config(state, path)
+    env = policy_env(policy, env_cfg, episodes, seed, device=device)
+    rows, _ = seeded_episode_rows(env, policy.make(env), horizon=horizon or env_cfg.max_steps,
+                                  seed=seed, seeds=seeds)  # fmt: skip
+    metrics = summarise(rows)
+    return {"epoch": int(state["epoch"]), "score": float(SELECTION[rule](metrics)), **metrics}
+
+
+def _history_scores(run: Path) -> dict[int, float]:
+    try:
+        history = json.loads((run / "history.json").read_text())
+    except (OSError, ValueError):
+        return {}
+    return {int(r["epoch"]): float(r["select/score"]) for r in history if "select/score" in r}
+
+
+def markdown(rows: list[dict], best: int, trained: dict[int, float]) -> str:
+    head = ["epoch", "score", *(h for _, h, _ in COLUMNS), "in-training score"]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for r in rows:
+        mark = " (best)" if r["epoch"] == best else ""
+        t = trained.get(r["epoch"])
+        cells = [f"{r['epoch']}{mark}", f"{r['score']:.3f}",
+                 *(format(r[k], f) for k, _, f in COLUMNS),
+                 "—" if t is None else f"{t:.3f}"]  # fmt: skip
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def reselect(run: str | Path, out: str | Path, *, rule: str | None, episodes: int, seed: int,
+             seeds: int, horizon: int | None = None, first_epoch: int = 1, log=print,
+             device: torch.device | str = "cpu") -> dict:
+    """Score every snapshot of ``run`` (from ``first_epoch``) and write into ``out``:
+    ``selection.json`` (settings and one row per snapshot), ``selection.md`` (the table, with
+    the in-training score where the run has one), ``best.pt`` (the best snapshot) and
+    ``metrics.json`` (``best_epoch``, ``best_score``, ``snapshots``, ``episodes``). Nothing in
+    ``run`` is changed. Returns the metrics."""
+    run, out = Path(run), Path(out)
+    files = snapshot_files(run, first_epoch)
+    if rule is None and (rule := run_rule(run)) is None:
+        raise ConfigError(f"select= is needed: run={run} was trained without train.select "
+                          f"(use {' or '.join(SELECTION)})")  # fmt: skip
+    if rule not in SELECTION:
+        raise ConfigError(f"select={rule!r}: use {' or '.join(SELECTION)}")
+    if out.resolve() == run.resolve():
+        raise ConfigError(f"hydra.run.dir={out} is the run folder itself; the selection writes "
+                          "its own folder")  # fmt: skip
+    rows, best, best_score = [], None, -math.inf
+    for path in files:
+        row = score_snapshot(path, rule=rule, episodes=episodes, seed=seed, seeds=seeds,
+                             horizon=horizon, device=device)  # fmt: skip
+        rows.append(row)
+        if row["score"] > best_score:
+            best, best_score = path, row["score"]
+        log(f"epoch {row['epoch']:4d}  score {row['score']:+.3f}  track ratio "
+            f"{row['track_ratio']:.3f}  contacts/ep {row['collisions']:.3f}")
+    best_epoch = next(r["epoch"] for r in rows if r["score"] == best_score)
+    atomic_torch_save(load_checkpoint(best, device="cpu"), out / BEST)
+    settings = {"run": str(run), "select": rule, "episodes": episodes * seeds, "seed": seed,
+                "seeds": seeds, "horizon": horizon, "first_epoch": first_epoch}  # fmt: skip
+    atomic_write_json(out / "selection.json", {**settings, "best_epoch": best_epoch,
+                                               "rows": rows})  # fmt: skip
+    atomic_write_text(out / "selection.md", markdown(rows, best_epoch, _history_scores(run)))
+    metrics = {"best_epoch": best_epoch, "best_score": best_score, "snapshots": len(rows),
+               "episodes": episodes * seeds, "select": rule}  # fmt: skip
+    atomic_write_json(out / "metrics.json", metrics)
+    return metrics
