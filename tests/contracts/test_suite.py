@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from tests.helpers import compose
+from tests.helpers import CONF, compose
 from uwmarl.config import to_object
 from uwmarl.envs.config import EnvConfig
 from uwmarl.rl.config import SuiteConfig
@@ -21,19 +21,23 @@ from uwmarl.rl.suite import (
 )
 from uwmarl.rl.train import epoch_seed
 
+RECIPES = sorted(f.stem for f in (CONF / "recipe").glob("*.yaml"))
 
-def _training():
-    """The training procedure as ``make run`` composes it (env=train) and the suite's base."""
-    cfg = compose("env=train")
+
+def _training(recipe: str = "paper"):
+    """The training procedure (env=train, as ``make run`` composes it, with ``recipe``) and the
+    suite's base."""
+    cfg = compose("env=train", f"recipe={recipe}")
     base = to_object(compose(config="uwmarl_eval").env)
     return cfg, to_object(cfg.env), base
 
 
-def test_every_scenario_is_held_out_from_training():
-    cfg, train_env, base = _training()
+@pytest.mark.parametrize("recipe", RECIPES)
+def test_every_scenario_is_held_out_from_training(recipe):
+    cfg, train_env, base = _training(recipe)
     s = SuiteConfig()
     assert train_env.capture_reset and train_env.random_start
-    assert train_env.target.motion == "random_waypoints"
+    assert train_env.target.motion in ("random_waypoints", "evasive")
     # seeds: no suite batch replays an epoch stream of training seeds 0..9 over 1000 epochs, nor
     # the in-training evaluation seed
     train_seeds = {epoch_seed(seed, e) for seed in range(10) for e in range(1000)}
@@ -56,7 +60,10 @@ def test_every_scenario_is_held_out_from_training():
                 assert env.auv.force_noise_std != train_env.auv.force_noise_std
                 assert max(env.auv.force_noise_std) > max(train_env.auv.force_noise_std)
             if name == "evasive":
-                assert env.target.motion == "evasive" != train_env.target.motion
+                assert env.target.motion == "evasive" and env.target.flee_fraction == 1.0
+                if train_env.target.motion == "evasive":  # a recipe with fleeing targets: the
+                    # suite's flee faster than any training target (held out in speed, seeds)
+                    assert env.target.speed_mps > train_env.target.speed_mps, recipe
             if name == "layouts":
                 assert layout_shift_m(env.obstacles_m, train_env.obstacles_m) >= 5.0
                 assert len(env.obstacles_m) == len(train_env.obstacles_m)
