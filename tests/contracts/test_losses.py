@@ -148,12 +148,15 @@ def test_team_critic_outputs_one_value_per_team():
 
 
 @pytest.mark.parametrize("fast", [False, True])
-def test_shared_critic_reads_the_joint_input_in_each_auvs_order(fast):
-    """``share_critic_params=True``: one network, AUV i's value a function of every AUV's (o, a)
-    with its own first, so swapping the two AUVs swaps their values, and AUV 1's action moves
-    AUV 0's value; the critics of the two AUVs are one set of parameters."""
+@pytest.mark.parametrize("name", ["masac", "isac"])
+def test_shared_critic_is_one_network_for_both_auvs(name, fast):
+    """``share_critic_params=True``: one network for both AUVs, so swapping the two AUVs swaps
+    their values, and the critics hold half the parameters of one network per AUV. MASAC's
+    (centralised) reads every AUV's (o, a) with its own first, so AUV 1's action moves AUV 0's
+    value; ISAC's reads each AUV's own pair, so it does not (a recipe that shares critics then
+    runs every SAC-family algorithm)."""
     env, td = _batch(2)
-    learner = _learner("masac", 2, env, share_critic_params=True, fast_update=fast)
+    learner = _learner(name, 2, env, share_critic_params=True, fast_update=fast)
     inp = td.reshape(-1).select(OBS, ("agents", "action"))
 
     def q_of(batch):
@@ -165,40 +168,18 @@ def test_shared_critic_reads_the_joint_input_in_each_auvs_order(fast):
     torch.testing.assert_close(q_of(swapped), q.flip(1))
     other = inp.clone()
     other.get(("agents", "action"))[:, 1] *= -1
-    assert not torch.allclose(q_of(other)[:, 0], q[:, 0])
-    n_shared = sum(p.numel() for p in learner.qvalue.parameters())
-    n_own = sum(p.numel() for p in _learner("masac", 2, env).qvalue.parameters())
-    assert n_shared * 2 == n_own
-
-
-@pytest.mark.parametrize("fast", [False, True])
-def test_shared_decentralised_critic_is_one_network_of_each_auvs_own_pair(fast):
-    """``isac`` with ``share_critic_params=True``: one Q(o_i, a_i) network for both AUVs, so
-    swapping the AUVs swaps their values, AUV 1's action leaves AUV 0's value as it is, and the
-    critics hold half the parameters of one network per AUV (a recipe that shares critics then
-    runs every SAC-family algorithm)."""
-    env, td = _batch(2)
-    learner = _learner("isac", 2, env, share_critic_params=True, fast_update=fast)
-    inp = td.reshape(-1).select(OBS, ("agents", "action"))
-
-    def q_of(batch):
-        return learner.qvalue(batch.clone()).get(("agents", "state_action_value"))
-
-    q = q_of(inp)
-    assert not torch.allclose(q[:, 0], q[:, 1])
-    torch.testing.assert_close(q_of(inp.apply(lambda x: x.flip(1))), q.flip(1))
-    other = inp.clone()
-    other.get(("agents", "action"))[:, 1] *= -1
-    torch.testing.assert_close(q_of(other)[:, 0], q[:, 0])
+    assert (not torch.allclose(q_of(other)[:, 0], q[:, 0])) == (name == "masac")
     assert not torch.allclose(q_of(other)[:, 1], q[:, 1])
     n_shared = sum(p.numel() for p in learner.qvalue.parameters())
-    n_own = sum(p.numel() for p in _learner("isac", 2, env, fast_update=fast).qvalue.parameters())
+    n_own = sum(p.numel() for p in _learner(name, 2, env, fast_update=fast).qvalue.parameters())
     assert n_shared * 2 == n_own
-    # one AUV: the shared critic is the one network sac has anyway
-    env1 = _env(1)
-    n_sac = [sum(p.numel() for p in _learner("sac", 1, env1, share_critic_params=s).qvalue
+
+
+def test_a_shared_critic_of_one_auv_is_the_one_network_sac_has():
+    env = _env(1)
+    sizes = [sum(p.numel() for p in _learner("sac", 1, env, share_critic_params=s).qvalue
                  .parameters()) for s in (False, True)]  # fmt: skip
-    assert n_sac[0] == n_sac[1]
+    assert sizes[0] == sizes[1]
 
 
 def test_shared_critic_is_not_a_team_critic():
