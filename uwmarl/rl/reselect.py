@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from pathlib import Path
 
 import torch
@@ -51,8 +52,9 @@ def snapshot_files(run: str | Path, first_epoch: int = 1) -> list[Path]:
     run = Path(run)
     if not run.is_dir():
         raise ConfigError(f"run={run}: no such run folder")
-    files = sorted((run / SNAPSHOTS).glob("epoch_*.pt"))
-    files = [f for f in files if int(f.stem.split("_")[1]) >= first_epoch]
+    epochs = {f: re.fullmatch(r"epoch_(\d+)", f.stem) for f in (run / SNAPSHOTS).glob("*.pt")}
+    files = sorted((f for f, m in epochs.items() if m and int(m[1]) >= first_epoch),
+                   key=lambda f: int(epochs[f][1]))  # fmt: skip
     if not files:
         raise ConfigError(f"run={run} holds no policy snapshot from epoch {first_epoch} on "
                           f"({run / SNAPSHOTS}/epoch_*.pt: train with train.snapshot_every=k)")
