@@ -26,6 +26,7 @@ from uwmarl.localization.models import model_kwargs
 from uwmarl.rl.registry import resolve_n_agents
 
 CONF = Path(CONF_DIR)
+RECIPES = sorted(f.stem for f in (CONF / "recipe").glob("*.yaml"))  # conf/recipe/ options
 
 # --- envs ---------------------------------------------------------------------------------------
 

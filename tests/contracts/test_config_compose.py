@@ -4,7 +4,7 @@
 import pytest
 from omegaconf import OmegaConf
 
-from tests.helpers import CONF, compose
+from tests.helpers import CONF, RECIPES, compose
 
 GROUPS = sorted(p.name for p in CONF.iterdir() if p.is_dir() and p.name != "experiment")
 OPTIONS = [(g, f.stem) for g in GROUPS for f in sorted((CONF / g).glob("*.yaml"))]
@@ -41,7 +41,6 @@ def test_command_roots_compose(root, profile):
     assert "env" in cfg and "algorithm" in cfg
 
 
-RECIPES = sorted(f.stem for f in (CONF / "recipe").glob("*.yaml"))
 ALGORITHMS = sorted(f.stem for f in (CONF / "algorithm").glob("*.yaml"))
 
 

@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from tests.helpers import CONF, compose
+from tests.helpers import RECIPES, compose
 from uwmarl.config import to_object
 from uwmarl.envs.config import EnvConfig
 from uwmarl.rl.config import SuiteConfig
@@ -20,8 +20,6 @@ from uwmarl.rl.suite import (
     scenario_seed,
 )
 from uwmarl.rl.train import epoch_seed
-
-RECIPES = sorted(f.stem for f in (CONF / "recipe").glob("*.yaml"))
 
 
 def _training(recipe: str = "paper"):

@@ -24,7 +24,6 @@ stream is used: the suite stays held out from the selection.
 from __future__ import annotations
 
 import json
-import math
 import re
 from pathlib import Path
 
@@ -134,17 +133,17 @@ def reselect(run: str | Path, out: str | Path, *, rule: str | None, episodes: in
     if out.resolve() == run.resolve():
         raise ConfigError(f"hydra.run.dir={out} is the run folder itself; the selection writes "
                           "its own folder")  # fmt: skip
-    rows, best, best_score = [], None, -math.inf
+    rows, best = [], None
     for path in files:
         row = score_snapshot(path, rule=rule, episodes=episodes, seed=seed, seeds=seeds,
                              horizon=horizon, device=device)  # fmt: skip
         rows.append(row)
-        if row["score"] > best_score:
-            best, best_score = path, row["score"]
+        if best is None or row["score"] > best[1]["score"]:  # the earliest of equal scores
+            best = (path, row)
         log(f"epoch {row['epoch']:4d}  score {row['score']:+.3f}  track ratio "
             f"{row['track_ratio']:.3f}  contacts/ep {row['collisions']:.3f}")
-    best_epoch = next(r["epoch"] for r in rows if r["score"] == best_score)
-    atomic_torch_save(load_checkpoint(best, device="cpu"), out / BEST)
+    best_epoch, best_score = best[1]["epoch"], best[1]["score"]
+    atomic_torch_save(load_checkpoint(best[0], device="cpu"), out / BEST)
     settings = {"run": str(run), "select": rule, "episodes": episodes * seeds, "seed": seed,
                 "seeds": seeds, "horizon": horizon, "first_epoch": first_epoch}  # fmt: skip
     atomic_write_json(out / "selection.json", {**settings, "best_epoch": best_epoch,
