@@ -1,6 +1,7 @@
 """``uwmarl-select``: the snapshots of a run scored again on validation episodes; with the run's
 own validation settings it reproduces the in-training scores and best epoch exactly, with more
-episodes it scores them anew; the run folder is left as it is; bad input is one line."""
+episodes it scores them anew; ``validation=suite`` scores them as the suite runs its scenarios,
+on streams of its own; the run folder is left as it is; bad input is one line."""
 
 from __future__ import annotations
 
@@ -70,6 +71,43 @@ def test_more_episodes_score_anew_from_a_first_epoch(snapshot_run, tmp_path, mon
     assert sel["best_epoch"] == best["epoch"] == load_checkpoint(out / BEST)["epoch"]
 
 
+SMALL_SUITE = ("suite.episodes=2", "suite.horizon=15", "suite.n_layouts=1")
+
+
+def test_suite_validation_scores_as_the_suite_runs_its_scenarios(snapshot_run, tmp_path,
+                                                                  monkeypatch, capsys):
+    from uwmarl.cli.select import main
+    from uwmarl.rl.suite import checkpoint_policy_under_test, run_scenario, scenario_seed
+
+    out = tmp_path / "sel"
+    code, _, err = run_main(monkeypatch, capsys, main, f"run={snapshot_run}", "profile=quick",
+                            "validation=suite", *SMALL_SUITE, f"hydra.run.dir={out}")
+    assert code == 0, err
+    sel = json.loads((out / "selection.json").read_text())
+    names = ["random_starts", "evasive", "layouts"]  # conf/suite/validation.yaml
+    assert sel["validation"] == "suite" and sel["scenarios"] == names and sel["episodes"] == 6
+    cfg = compose(*SMALL_SUITE, config="uwmarl_select")
+    suite, base = to_object(cfg.suite), to_object(cfg.env)
+    # none of the reported suite's streams: another base seed gives other scenario seeds
+    reported = to_object(compose("suite=default", config="uwmarl_eval").suite)
+    assert suite.seed != reported.seed
+    assert {scenario_seed(suite.seed, n) for n in names}.isdisjoint(
+        {scenario_seed(reported.seed, n) for n in names})
+    for row in sel["rows"]:  # safe_track, the run's rule: its mean over the scenarios
+        per = [row[f"{n}/track_ratio"] - row[f"{n}/collisions"] - row[f"{n}/exits"]
+               for n in names]
+        assert row["score"] == pytest.approx(sum(per) / 3, abs=1e-9)
+    best = max(sel["rows"], key=lambda r: (r["score"], -r["epoch"]))
+    assert sel["best_epoch"] == best["epoch"] == load_checkpoint(out / BEST)["epoch"]
+    # the stored per-scenario numbers are the suite's own run of that snapshot
+    pol = checkpoint_policy_under_test(out / BEST)
+    for n in names:
+        rows, _ = run_scenario(pol, n, base, suite)
+        assert best[f"{n}/track_ratio"] == pytest.approx(
+            sum(r["track_ratio"] for r in rows) / len(rows), abs=1e-12)
+    assert "evasive track" in (out / "selection.md").read_text()
+
+
 def test_select_errors_are_one_line(snapshot_run, tmp_path, monkeypatch, capsys):
     import shutil
 
@@ -87,6 +125,13 @@ def test_select_errors_are_one_line(snapshot_run, tmp_path, monkeypatch, capsys)
         ([f"run={untold}"], "select= is needed"),
         ([f"run={snapshot_run}", "first_epoch=0"], "first_epoch=0"),
         ([f"run={snapshot_run}", f"hydra.run.dir={snapshot_run}"], "the run folder itself"),
+        ([f"run={snapshot_run}", "validation=nope"], "validation='nope'"),
+        ([f"run={snapshot_run}", "validation=suite", "suite.seed=50000"],
+         "suite.seed=50000 is the reported suite's seed"),
+        ([f"run={snapshot_run}", "validation=suite", "suite.scenarios=[random_starts,table1]"],
+         "suite.scenarios: table1 run the reported suite's target path"),
+        ([f"run={snapshot_run}", "validation=suite", "suite.scenarios=[nope]"],
+         "unknown scenario 'nope'"),
     ]
     for args, expect in cases:
         extra = [] if any(a.startswith("hydra.run.dir") for a in args) else [

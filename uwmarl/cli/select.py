@@ -2,6 +2,7 @@
 
     uwmarl-select run=outputs/train/<time>                          # the run's own validation
     uwmarl-select run=outputs/train/<time> eval.episodes=64 eval.seeds=2 first_epoch=100
+    uwmarl-select run=outputs/train/<time> validation=suite     # suite scenarios, own streams
 
 Every ``snapshots/epoch_<k>.pt`` of the run (``train.snapshot_every=k``) runs ``eval.episodes``
 parallel episodes per seed for ``eval.seeds`` seeds from ``eval.seed`` on the run's own training
@@ -10,6 +11,11 @@ not given); see :mod:`uwmarl.rl.reselect`. The run folder is left as it is; this
 folder gets ``selection.md`` (one row per snapshot, with the in-training score where there is
 one), ``selection.json``, ``metrics.json`` and ``best.pt`` (the best snapshot, for
 ``uwmarl-eval suite=default checkpoint=<folder>/best.pt``).
+
+``validation=suite`` scores the snapshots on the ``suite`` scenarios instead (default
+``conf/suite/validation.yaml``: random starts, the evasive target and other obstacle layouts on
+suite seed 60000, none of the reported suite's streams) with the ``env`` base config, as
+``uwmarl-eval suite=...`` runs them.
 """
 
 from __future__ import annotations
@@ -19,7 +25,7 @@ from omegaconf import DictConfig
 
 from uwmarl.cli._hydra import cli, run_dir
 from uwmarl.config import to_object
-from uwmarl.rl.reselect import reselect
+from uwmarl.rl.reselect import make_validation, reselect
 from uwmarl.utils import ConfigError
 from uwmarl.utils.device import resolve_device
 
@@ -31,12 +37,12 @@ def task(cfg: DictConfig) -> None:
         raise ConfigError(f"first_epoch={cfg.first_epoch} must be >= 1")
     device = resolve_device(cfg.device)
     torch.set_num_threads(int(cfg.train.threads))
-    ecfg = to_object(cfg.eval)
-    m = reselect(str(cfg.run), run_dir(), rule=cfg.get("select"), episodes=ecfg.episodes,
-                 seed=ecfg.seed, seeds=ecfg.seeds, horizon=ecfg.max_steps,
+    validation = make_validation(str(cfg.validation), to_object(cfg.eval), to_object(cfg.suite),
+                                 to_object(cfg.env))  # fmt: skip
+    m = reselect(str(cfg.run), run_dir(), validation, rule=cfg.get("select"),
                  first_epoch=int(cfg.first_epoch), device=device)  # fmt: skip
     print(f"best: epoch {m['best_epoch']} of {m['snapshots']} snapshots, {m['select']} score "
-          f"{m['best_score']:.3f} over {m['episodes']} episodes")
+          f"{m['best_score']:.3f} over {m['episodes']} {m['validation']} episodes")
 
 
 main = cli(task, config_name="uwmarl_select")
