@@ -36,6 +36,8 @@ DELIBERATE: dict[str, dict[str, str]] = {
                         ("mode", "checkpoint", "runs")},
     "uwmarl_localize_figures": {f"localizer.{k}": "uwmarl_localize.yaml" for k in
                                 ("mode", "checkpoint", "runs")},
+    # suite=validation: the selection's scenarios on a suite seed of their own (validation=suite)
+    "uwmarl_select": {f"suite.{k}": "suite=validation" for k in ("name", "scenarios", "seed")},
     "uwmarl_pipeline": {
         # data=tracking50m: the 50 m x 50 m tracking site of Table I, 1 m cells, one fixed set
         "data.name": "data=tracking50m",
