@@ -53,10 +53,8 @@ DELIBERATE: dict[str, dict[str, str]] = {
         "env.capture_reset": "env=train",
         "env.auv.current_mps": "env=train",
         "env.auv.force_noise_std": "env=train",
-        "env.target.motion": "env=train",
         # recipe=scratch: the from-scratch MASAC recipe
         "env.obs_near_m": "recipe=scratch",
-        "env.capture_hold_steps": "recipe=scratch",
         "env.reward.variant": "recipe=scratch",
         "env.reward.exploration_scale": "recipe=scratch",
         "env.reward.collision_scale": "recipe=scratch",
@@ -73,9 +71,15 @@ DELIBERATE: dict[str, dict[str, str]] = {
         "train.eval_every": "recipe=scratch_v2",
         "train.eval_seeds": "recipe=scratch_v2",
         "train.select": "recipe=scratch_v2",
-        # recipe=scratch_v3: the third version on top of it (make run's recipe)
+        # recipe=scratch_v3: the third version on top of it
         "algorithm.hidden": "recipe=scratch_v3",
         "algorithm.updates_per_frame": "recipe=scratch_v3",
+        # recipe=scratch_v4: the fourth version on top of it (make run's recipe)
+        "env.capture_hold_steps": "recipe=scratch_v4",
+        "env.reward.mate_margin_m": "recipe=scratch_v4",
+        "env.reward.wall_margin_m": "recipe=scratch_v4",
+        "env.target.motion": "recipe=scratch_v4",
+        "env.target.flee_fraction": "recipe=scratch_v4",
         # the root's own line: fixes extrapolated between refreshes
         "pipeline.predict": "uwmarl_pipeline.yaml",
     },
