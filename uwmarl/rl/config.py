@@ -38,6 +38,14 @@ class AlgorithmConfig:
     network shared by the AUVs, so a recipe that shares critics applies to every SAC-family
     algorithm. Not with ``team_critic``. False: one critic network per AUV (eqs 37-42 as
     written)."""
+    actor_own_critic: bool = False
+    """Centralised critics (shared, ``share_critic_params``): actor i is trained on its own
+    critic Q_i alone (eq 42 as written): its team-mates' sampled actions enter Q_i as constants,
+    so no team-mate's critic pulls on a_i. False: SACLoss averages the actor loss over the AUVs
+    with every action differentiable, so a_i also follows each team-mate's Q_j(x, a) (a
+    cooperative coupling eq 42 does not have). Decentralised critics (``isac``, ``sac``) route
+    this way by construction (a no-op there); not with per-AUV unshared centralised critics or a
+    team critic."""
     share_actor_params: bool = False
     """All AUVs use one actor network (parameter sharing); false: one actor per AUV."""
     hidden: int = 256

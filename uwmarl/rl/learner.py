@@ -9,7 +9,7 @@ losses per update, and a uniform replay buffer. The algorithms differ only in th
 and the agent count. Fields of ``AlgorithmConfig`` it reads: hidden, depth, lr, gamma, tau, alpha,
 alpha_auto, target_entropy, buffer_size, batch_size, updates_per_frame, warmup_frames, grad_clip,
 reward_scale, loss_function, n_step, fast_update, compile, actor_ema, team_critic,
-share_actor_params, share_critic_params.
+share_actor_params, share_critic_params, actor_own_critic.
 
 Every learner offers the same surface to the training loop: ``behaviour(td)`` (collector policy),
 ``actor`` (the learned policy module), ``policy`` (the deployed one: ``actor``, or its weight
@@ -138,6 +138,7 @@ class OffPolicyLearner:
         team_critic: bool,
         share_actor_params: bool,
         share_critic_params: bool = False,
+        actor_own_critic: bool = False,
         hidden: int,
         depth: int,
         lr: float,
@@ -174,6 +175,10 @@ class OffPolicyLearner:
             raise ConfigError(f"algorithm.n_step={n_step} must be >= 1")
         if updates_per_frame < 0:
             raise ConfigError(f"algorithm.updates_per_frame={updates_per_frame} must be >= 0")
+        ego = share_critic_params and centralised
+        if actor_own_critic and (centralised or team_critic) and not ego:
+            raise ConfigError("algorithm.actor_own_critic=true needs the shared centralised "
+                              "critic: algorithm.share_critic_params=true, team_critic=false")
         self.n_agents = n_agents
         self.device = device = torch.device(device)
         # the action bounds parametrise the actor's distribution: on the device from the start
@@ -188,7 +193,7 @@ class OffPolicyLearner:
                                   share_params=team_critic or (share_critic_params
                                                                and not centralised),
                                   hidden=hidden, depth=depth, stacked=fast_update,
-                                  ego=share_critic_params and centralised)  # fmt: skip
+                                  ego=ego, own_action_grad=actor_own_critic and ego)  # fmt: skip
         # target entropy per AUV: log pi_i is per agent (..., N), so -A, not -N A as "auto" gives
         tgt_ent = -float(action_spec.shape[-1]) if target_entropy is None else target_entropy
         self.loss = SACLoss(
@@ -395,6 +400,7 @@ def off_policy_kwargs(params) -> dict:
         "team_critic": params.team_critic,
         "share_actor_params": params.share_actor_params,
         "share_critic_params": params.share_critic_params,
+        "actor_own_critic": params.actor_own_critic,
         "hidden": params.hidden,
         "depth": params.depth,
         "lr": params.lr,

@@ -139,16 +139,24 @@ def ego_order(n_agents: int) -> torch.Tensor:
 class _EgoJointMLP(nn.Module):
     """Q network body of the shared centralised critic: AUV i's input is every AUV's (o, a) in
     AUV i's own order (its own pair first, then its team-mates'), fed to one network shared by
-    the AUVs: Q_i(x, a) = Q(o_i, a_i, o_-i, a_-i)."""
+    the AUVs: Q_i(x, a) = Q(o_i, a_i, o_-i, a_-i).
 
-    def __init__(self, mlp: nn.Module, n_agents: int) -> None:
+    ``own_action_grad``: in row i the team-mates' pairs are constants (detached), so a gradient
+    of Q_i reaches only a_i: an actor loss summed over the AUVs then trains actor i on Q_i alone
+    (eq 42). The values are unchanged, and the critic's own gradients too (they never flow
+    through the inputs)."""
+
+    def __init__(self, mlp: nn.Module, n_agents: int, own_action_grad: bool = False) -> None:
         super().__init__()
         self.mlp = mlp
+        self.own_action_grad = own_action_grad
         self.register_buffer("order", ego_order(n_agents), persistent=False)
 
     def forward(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
         x = torch.cat([obs, action], -1)  # (..., N, F)
         joint = x[..., self.order, :]  # (..., N, N, F): row i in AUV i's order
+        if self.own_action_grad:
+            joint = torch.cat([joint[..., :1, :], joint[..., 1:, :].detach()], -2)
         return self.mlp(joint.flatten(-2))
 
 
@@ -163,6 +171,7 @@ def make_qvalue(
     depth: int,
     stacked: bool = False,
     ego: bool = False,
+    own_action_grad: bool = False,
 ) -> ValueOperator:
     """Soft Q-critic per AUV (eqs 38-39).
 
@@ -170,9 +179,11 @@ def make_qvalue(
     MADDPG form of eqs 37-42); otherwise Q_i(o_i, a_i). ``share_params`` with ``centralised`` is a
     single team critic (all outputs equal); without it, one Q(o_i, a_i) network for every
     agent. ``ego`` (with ``centralised``): one network shared by the AUVs, AUV i reading the joint
-    input in its own order (:class:`_EgoJointMLP`), so the outputs differ per AUV. Output
-    (..., N, 1).
+    input in its own order (:class:`_EgoJointMLP`), so the outputs differ per AUV;
+    ``own_action_grad`` (with ``ego``): Q_i's gradient reaches a_i only. Output (..., N, 1).
     """
+    if own_action_grad and not ego:
+        raise ValueError("own_action_grad needs the ego-ordered critic")
     if ego:
         if not centralised or share_params:
             raise ValueError("an ego-ordered critic is centralised and not a team critic")
@@ -180,7 +191,7 @@ def make_qvalue(
                         n_agent_outputs=1, n_agents=n_agents, centralised=False,
                         share_params=True, depth=depth, num_cells=hidden,
                         activation_class=nn.ReLU)  # fmt: skip
-        return ValueOperator(_EgoJointMLP(mlp, n_agents), in_keys=[OBS, ACTION],
+        return ValueOperator(_EgoJointMLP(mlp, n_agents, own_action_grad), in_keys=[OBS, ACTION],
                              out_keys=[Q_VALUE])  # fmt: skip
     mlp = agent_mlp(
         stacked,
