@@ -175,6 +175,51 @@ def test_shared_critic_is_one_network_for_both_auvs(name, fast):
     assert n_shared * 2 == n_own
 
 
+@pytest.mark.parametrize("fast", [False, True])
+def test_own_critic_routes_each_critic_gradient_to_its_own_action(fast):
+    """``actor_own_critic=True``: the shared centralised critic's values are unchanged, but
+    d Q_i / d a_j is zero for j != i (a team-mate's action is a constant in Q_i), while without
+    the switch Q_0 pulls on AUV 1's action too; in the learner the losses are the same numbers
+    and only the actor's gradient changes."""
+    env, td = _batch(2)
+    inp = td.reshape(-1).select(OBS, ("agents", "action"))
+
+    def jac(learner):
+        batch = inp.clone()
+        a = batch.get(("agents", "action")).requires_grad_(True)
+        q = learner.qvalue(batch).get(("agents", "state_action_value"))
+        rows = [torch.autograd.grad(q[:, i].sum(), a, retain_graph=True)[0] for i in range(2)]
+        return q.detach(), [[r[:, j].abs().sum() for j in range(2)] for r in rows]
+
+    learners = {}
+    for own in (False, True):
+        torch.manual_seed(3)
+        learners[own] = _learner("masac", 2, env, share_critic_params=True, fast_update=fast,
+                                 share_actor_params=True, actor_own_critic=own)
+    (q_all, g_all), (q_own, g_own) = jac(learners[False]), jac(learners[True])
+    torch.testing.assert_close(q_own, q_all)
+    for i in range(2):
+        assert g_own[i][i] > 0 and g_all[i][i] > 0
+        assert g_own[i][1 - i] == 0 and g_all[i][1 - i] > 0
+    batch = prepare_batch(td.reshape(-1).select(*STORED_KEYS), reward_scale=1e-3, team=False)
+    grads, losses = {}, {}
+    for own, learner in learners.items():
+        torch.manual_seed(4)  # the same action samples
+        out = learner.losses(batch)
+        losses[own] = {k: float(out[k].detach()) for k in ("loss_actor", "loss_qvalue")}
+        actor = list(learner.loss.actor_network_params.values(True, True))
+        grads[own] = torch.autograd.grad(out["loss_actor"], actor)
+    assert losses[True] == pytest.approx(losses[False], rel=1e-6)
+    assert not all(torch.allclose(a, b) for a, b in zip(grads[True], grads[False]))
+
+
+def test_own_critic_needs_the_shared_centralised_critic():
+    with pytest.raises(ConfigError, match="actor_own_critic.*share_critic_params"):
+        _learner("masac", 2, _env(2), actor_own_critic=True)
+    for name, n in (("isac", 2), ("sac", 1)):  # decentralised critics: routed so already
+        _learner(name, n, _env(n), actor_own_critic=True)
+
+
 def test_a_shared_critic_of_one_auv_is_the_one_network_sac_has():
     env = _env(1)
     sizes = [sum(p.numel() for p in _learner("sac", 1, env, share_critic_params=s).qvalue
