@@ -216,8 +216,21 @@ def test_own_critic_routes_each_critic_gradient_to_its_own_action(fast):
 def test_own_critic_needs_the_shared_centralised_critic():
     with pytest.raises(ConfigError, match="actor_own_critic.*share_critic_params"):
         _learner("masac", 2, _env(2), actor_own_critic=True)
-    for name, n in (("isac", 2), ("sac", 1)):  # decentralised critics: routed so already
-        _learner(name, n, _env(n), actor_own_critic=True)
+    for name, n in (("isac", 2), ("sac", 1)):  # decentralised critics: routed so already,
+        env, td = _batch(n)                     # the same update with or without the switch
+        batch = prepare_batch(td.reshape(-1).select(*STORED_KEYS), reward_scale=1e-3,
+                              team=False)  # fmt: skip
+        grads = []
+        for own in (False, True):
+            torch.manual_seed(5)
+            learner = _learner(name, n, env, share_critic_params=True, alpha_auto=True,
+                               actor_own_critic=own)
+            out = learner.losses(batch)
+            params = [p for g in _groups(learner).values() for p in g]
+            total = out["loss_actor"] + out["loss_qvalue"] + out["loss_alpha"]
+            grads.append(torch.autograd.grad(total, params, allow_unused=True))
+        for a, b in zip(*grads):
+            assert (a is None and b is None) or torch.equal(a, b)
 
 
 def test_a_shared_critic_of_one_auv_is_the_one_network_sac_has():
