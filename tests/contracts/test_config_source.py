@@ -74,12 +74,14 @@ DELIBERATE: dict[str, dict[str, str]] = {
         # recipe=scratch_v3: the third version on top of it
         "algorithm.hidden": "recipe=scratch_v3",
         "algorithm.updates_per_frame": "recipe=scratch_v3",
-        # recipe=scratch_v4: the fourth version on top of it (make run's recipe)
+        # recipe=scratch_v4: the fourth version on top of it
         "env.capture_hold_steps": "recipe=scratch_v4",
         "env.reward.mate_margin_m": "recipe=scratch_v4",
         "env.reward.wall_margin_m": "recipe=scratch_v4",
         "env.target.motion": "recipe=scratch_v4",
         "env.target.flee_fraction": "recipe=scratch_v4",
+        # recipe=scratch_v5: the fifth version on top of it (make run's recipe)
+        "algorithm.actor_own_critic": "recipe=scratch_v5",
         # the root's own line: fixes extrapolated between refreshes
         "pipeline.predict": "uwmarl_pipeline.yaml",
     },
