@@ -26,6 +26,10 @@ def test_pipeline_quick_writes_fused_metrics(tmp_path):
             assert m[f"{prefix}/{scenario}/episodes"] == 2
     assert "localizer/test/accuracy" in m
     assert (tmp_path / "localizer" / "checkpoints" / "best.pt").is_file()
+    # each stage's wall time, and the whole (the stages and the set-up between them)
+    stages = [m[f"time/{k}_s"] for k in ("localizer", "policy", "fuse")]
+    assert all(t > 0 for t in stages) and sum(stages) <= m["time/total_s"] <= sum(stages) + 1.0
+    assert "wall time: localizer" in res.stdout + res.stderr
     # the policy stage is a full training run folder: it can be watched and resumed
     pol = tmp_path / "policy"
     for f in ("checkpoint.pt", "run.json", "history.json", "metrics.json"):
@@ -49,6 +53,7 @@ def test_pipeline_quick_writes_fused_metrics(tmp_path):
     m2 = json.loads((again / "metrics.json").read_text())
     assert m2["fused/table1/track_ratio"] == pytest.approx(m["fused/table1/track_ratio"])
     assert not (again / "policy").exists()
+    assert m2["time/policy_s"] < m["time/policy_s"]  # reused: loading only
 
 
 def test_pipeline_trains_on_the_true_position_on_request(tmp_path):

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import time
 from pathlib import Path
 
 from uwmarl.envs.config import EnvConfig, LocalizerFeedConfig, SourceConfig
@@ -118,8 +119,10 @@ def run_fusion(*, pipe, suite, loc, data, physics, algorithm, env, train, evalua
     and the policy; the localizer inside the fused env predicts on the CPU); returns the flat
     metrics.
 
-    Writes ``localizer/``, ``policy/``, ``suite.md``, ``metrics.json`` (``localizer/...`` and
-    ``<variant>/<scenario>/<metric>`` for the :data:`VARIANTS`), and the fused Table I episode as
+    Writes ``localizer/``, ``policy/``, ``suite.md``, ``metrics.json`` (``localizer/...``,
+    ``<variant>/<scenario>/<metric>`` for the :data:`VARIANTS`, and each stage's wall time,
+    ``time/localizer_s``, ``time/policy_s``, ``time/fuse_s``, ``time/total_s``: a reused stage
+    counts the loading only), and the fused Table I episode as
     Fig 8 (``trajectory.png``, with the estimate error over time; the episode in
     ``trajectory.npz``) and ``trajectory.gif``.
     """
@@ -138,8 +141,15 @@ def run_fusion(*, pipe, suite, loc, data, physics, algorithm, env, train, evalua
     check_sites(eval_env, data)  # before any training
     if pipe.train_source == "localizer":
         check_sites(env, data)
+    clock = [time.perf_counter()]  # the start, then the end of each stage
+
+    def stage_s() -> float:
+        clock.append(time.perf_counter())
+        return clock[-1] - clock[-2]
+
     loc_ckpt, loc_metrics = train_localizer(pipe, loc, data, physics, seed=seed,
                                             out=out / "localizer", device=device)  # fmt: skip
+    wall = {"time/localizer_s": stage_s()}
     fused = functools.partial(fused_env_config, data=data, physics=physics,
                               checkpoint=loc_ckpt, predict=pipe.predict)  # fmt: skip
     configs = {"fused": fused(eval_env, refresh_every=pipe.refresh_every)}  # checks the sensors
@@ -150,6 +160,7 @@ def run_fusion(*, pipe, suite, loc, data, physics, algorithm, env, train, evalua
         env = fused(env, refresh_every=pipe.train_refresh_every)
     pol_ckpt = train_policy(pipe, algorithm, env, train, evaluation, seed=seed,
                             out=out / "policy", device=device)  # fmt: skip
+    wall["time/policy_s"] = stage_s()
     policies = {"pol": checkpoint_policy_under_test(pol_ckpt, device=device)}
     policies["heuristic"] = reference_policy_under_test("heuristic", policies["pol"].n_agents)
     metrics = {"localizer_checkpoint": loc_ckpt, "policy_checkpoint": pol_ckpt,
@@ -170,6 +181,10 @@ def run_fusion(*, pipe, suite, loc, data, physics, algorithm, env, train, evalua
         metrics.update({f"{variant}/{k}": v for k, v in flat.items()})
         if variant == "fused" and "table1" in rollouts:
             fig = rollouts["table1"]
+    wall["time/fuse_s"] = stage_s()
+    wall["time/total_s"] = clock[-1] - clock[0]
+    metrics.update(wall)
+    log("wall time: " + ", ".join(f"{k[5:-2]} {v / 60:.1f} min" for k, v in wall.items()))
     metrics = json_safe(metrics)
     atomic_write_json(out / "metrics.json", metrics)
     tables.sort(key=lambda r: suite.scenarios.index(r["scenario"]))
