@@ -18,7 +18,7 @@ Writes into the run folder: ``policy/`` (a full ``uwmarl-train`` run folder: ``r
 ``heuristic_fused_r<k>`` for each ``pipeline.extra_refresh`` k), ``trajectory.png`` (the fused
 Table I episode, as Fig 8; the episode itself in ``trajectory.npz``) and ``trajectory.gif``.
 
-    uwmarl-pipeline                                  # ~30-45 min on 2 CPU cores
+    uwmarl-pipeline                                  # ~45-60 min on 2 CPU cores
     uwmarl-pipeline profile=quick                    # smoke run, ~1 min
     uwmarl-pipeline pipeline.localizer_checkpoint=PATH pipeline.policy_checkpoint=PATH
     uwmarl-pipeline pipeline.train_source=localizer pipeline.extra_refresh=[5,10]   # Algorithm 1
