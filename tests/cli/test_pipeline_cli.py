@@ -26,9 +26,9 @@ def test_pipeline_quick_writes_fused_metrics(tmp_path):
             assert m[f"{prefix}/{scenario}/episodes"] == 2
     assert "localizer/test/accuracy" in m
     assert (tmp_path / "localizer" / "checkpoints" / "best.pt").is_file()
-    # each stage's wall time, and the whole (the stages and the set-up between them)
+    # each stage's wall time, and the whole run (the stages back to back)
     stages = [m[f"time/{k}_s"] for k in ("localizer", "policy", "fuse")]
-    assert all(t > 0 for t in stages) and sum(stages) <= m["time/total_s"] <= sum(stages) + 1.0
+    assert all(t > 0 for t in stages) and m["time/total_s"] == pytest.approx(sum(stages))
     assert "wall time: localizer" in res.stdout + res.stderr
     # the policy stage is a full training run folder: it can be watched and resumed
     pol = tmp_path / "policy"
