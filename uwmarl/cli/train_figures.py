@@ -8,6 +8,16 @@ in-training evaluation of every run against its training wall time) and ``summar
 algorithm: last-epoch ``eval/`` and ``train/`` means with 95 % CIs over seeds, Fig 7's
 statistics for the team and the per-AUV reward, and the epoch at which each seed first reaches
 90 % of its final reward).
+
+With ``suites=[<folder>,...]`` (``uwmarl-eval suite=... checkpoints=[...]`` output folders whose
+checkpoints are epochs of training runs: snapshots, ``best.pt``, ``checkpoint.pt``) it also writes
+``suite_vs_wall_time.png`` and ``suite_budget.json``: every checkpoint's suite rows against the
+epochs, frames, updates and training wall time behind it (:mod:`uwmarl.rl.budget`). With
+``reference=<folder>`` (``uwmarl-eval suite=... policy=heuristic``) the figure marks that
+policy's track ratio and the floor ``reference - floor_margin``, and the JSON says per checkpoint
+whether every scenario meets the floor with at most ``max_contacts`` contacts per episode:
+
+    uwmarl-train-figures runs=<runs> "suites=[<suite of the snapshots>]" reference=<heuristic suite>
 """
 
 from __future__ import annotations
@@ -17,6 +27,7 @@ from pathlib import Path
 from omegaconf import DictConfig
 
 from uwmarl.cli._hydra import cli, run_dir
+from uwmarl.rl.budget import budget_rows, floors_met, reference_values, suite_vs_wall_time
 from uwmarl.rl.figures import (
     convergence_epochs,
     eval_vs_wall_time,
@@ -50,6 +61,24 @@ def task(cfg: DictConfig) -> None:
     })  # fmt: skip
     for algo, rows in runs.items():
         print(f"{algo}: {len(rows)} runs, {min(len(h) for h in rows)} epochs")
+    if cfg.suites:
+        budget(list(cfg.suites), cfg, out)
+
+
+def budget(suites: list, cfg: DictConfig, out: Path) -> None:
+    """``suite_vs_wall_time.png`` and ``suite_budget.json`` from the ``suites`` folders."""
+    rows = budget_rows(suites)
+    ref = reference_values(cfg.reference) if cfg.reference else None
+    margin = float(cfg.floor_margin)
+    atomic_write_bytes(out / "suite_vs_wall_time.png",
+                       png_bytes(suite_vs_wall_time(rows, ref, margin=margin)))
+    floors = (floors_met(rows, ref, margin=margin, max_contacts=float(cfg.max_contacts))
+              if ref else [])  # fmt: skip
+    atomic_write_json(out / "suite_budget.json", {"rows": rows, "reference": ref,
+                                                  "floors": floors})  # fmt: skip
+    for f in floors:
+        verdict = "floors met" if f["met"] else "missed: " + ", ".join(f["missed"])
+        print(f"{f['checkpoint']}: epoch {f['epoch']}, {f['wall_min']:.1f} min, {verdict}")
 
 
 main = cli(task, config_name="uwmarl_train_figures")
