@@ -100,7 +100,8 @@ JOB = {"uwmarl-field": "field", "uwmarl-localize": "localize",
 ARTEFACTS = {"train": ("checkpoint.pt", "best.pt", "snapshots/epoch_*.pt"),
              "localize": ("checkpoints/best.pt", "checkpoints/last.pt"), "select": ("best.pt",),
              "pipeline": ("policy/checkpoint.pt", "localizer/checkpoints/best.pt")}  # fmt: skip
-READ_KEYS = ("checkpoint", "checkpoints", "resume", "runs", "run", "localizer.checkpoint",
+READ_KEYS = ("checkpoint", "checkpoints", "resume", "runs", "run", "suites", "reference",
+             "localizer.checkpoint",
              "localizer.runs", "pipeline.localizer_checkpoint", "pipeline.policy_checkpoint",
              "env.source.localizer.checkpoint")  # fmt: skip
 PH = "PLACEHOLDER"  # stands for a README placeholder: <time>, <seed 0>, PATH, ...
