@@ -111,3 +111,56 @@ def test_pipeline_bad_fusion_settings_are_one_line(tmp_path, override, key):
     assert res.returncode == 2, res.stderr[-2000:]
     lines = res.stderr.strip().splitlines()
     assert len(lines) == 1 and key in lines[0]
+
+
+@pytest.mark.slow
+def test_pipeline_continues_an_interrupted_policy_stage(tmp_path):
+    """A pipeline stopped after its first policy epoch, continued with ``pipeline.policy_resume``,
+    trains the same policy as an uninterrupted two-epoch pipeline (same history, same fused
+    table), reusing the first run's localizer."""
+    short, cont, straight = tmp_path / "short", tmp_path / "cont", tmp_path / "straight"
+    res = _run(short, "train.epochs=1", "pipeline.extra_refresh=[]")
+    assert res.returncode == 0, res.stderr[-2000:]
+    loc = json.loads((short / "metrics.json").read_text())["localizer_checkpoint"]
+    reuse = (f"pipeline.localizer_checkpoint={loc}", "pipeline.extra_refresh=[]", "train.epochs=2")
+    res = _run(cont, f"pipeline.policy_resume={short / 'policy' / 'checkpoint.pt'}", *reuse)
+    assert res.returncode == 0, res.stderr[-2000:]
+    res = _run(straight, *reuse)
+    assert res.returncode == 0, res.stderr[-2000:]
+    h_short, h_cont, h_straight = (json.loads((d / "policy" / "history.json").read_text())
+                                   for d in (short, cont, straight))  # fmt: skip
+    assert len(h_cont) == len(h_straight) == 2 and h_cont[0] == h_short[0]
+    # wall-clock columns differ between any two runs; the interrupted run also evaluated (and
+    # selected) after its last epoch, epoch 1, where the straight run only trained
+    for a, b, drop in zip(h_cont, h_straight, (("time/", "eval/", "select/"), ("time/",))):
+        assert {k: v for k, v in a.items() if not k.startswith(drop)} == {
+            k: v for k, v in b.items() if not k.startswith(drop)}
+    m_cont, m_straight = (json.loads((d / "metrics.json").read_text()) for d in (cont, straight))
+    assert m_cont["fused/table1/track_ratio"] == m_straight["fused/table1/track_ratio"]
+    key = "fused/random_starts/team_reward"
+    assert m_cont[key] == m_straight[key]
+
+
+def test_pipeline_reuse_and_resume_of_the_policy_exclude_each_other(tmp_path):
+    res = _run(tmp_path, "pipeline.policy_checkpoint=a.pt", "pipeline.policy_resume=b.pt")
+    assert res.returncode == 2, res.stderr[-2000:]
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and "pipeline.policy_resume" in lines[0]
+
+
+def test_policy_resume_continues_the_policy_run(tmp_path, monkeypatch):
+    """``pipeline.policy_resume`` reaches the policy stage's training run as its ``resume``
+    (the end-to-end equality with an uninterrupted pipeline is the slow test above)."""
+    from types import SimpleNamespace
+
+    import uwmarl.rl.train as train_mod
+    from uwmarl.fusion.config import PipelineConfig
+    from uwmarl.fusion.pipeline import train_policy
+
+    seen = []
+    monkeypatch.setattr(train_mod, "train_run", lambda *a, **kw: seen.append(kw["resume"]))
+    for resume in (None, str(tmp_path / "policy" / "checkpoint.pt")):
+        pipe = PipelineConfig(policy_resume=resume)
+        train_policy(pipe, None, None, SimpleNamespace(select=None), None, seed=0,
+                     out=tmp_path / "p")  # fmt: skip
+    assert seen == [None, str(tmp_path / "policy" / "checkpoint.pt")]

@@ -53,6 +53,30 @@ def test_resume_k_plus_k_equals_2k(name, tmp_path):
     assert json.dumps(strip) == json.dumps(strip_b)
 
 
+def test_resume_is_exact_when_building_the_envs_draws_from_the_global_generator(tmp_path,
+                                                                              monkeypatch):
+    """An env whose construction draws from torch's global generator (the localizer target
+    source initialises a network before loading its weights) must not shift a resumed run: every
+    object is built before the checkpoint's RNG state is restored."""
+    import uwmarl.rl.train as train_mod
+
+    class DrawingEnv(train_mod.AUVTrackingEnv):
+        def __init__(self, *args, **kwargs):
+            torch.rand(7)  # what a network's initialisation does
+            super().__init__(*args, **kwargs)
+
+    monkeypatch.setattr(train_mod, "AUVTrackingEnv", DrawingEnv)
+    cfg = compose("train.epochs=2", "train.eval_every=2")
+    train(**train_kwargs(cfg, tmp_path / "straight"))
+    train(**train_kwargs(cfg, tmp_path / "first", epochs=1))
+    train(**train_kwargs(cfg, tmp_path / "second", resume=tmp_path / "first" / CHECKPOINT))
+    fa = _flat_state(load_verified(tmp_path / "straight" / CHECKPOINT))
+    fb = _flat_state(load_verified(tmp_path / "second" / CHECKPOINT))
+    assert fa.keys() == fb.keys() and len(fa) > 10
+    for k in fa:
+        assert torch.equal(fa[k], fb[k]), k
+
+
 def test_identical_runs_give_identical_checkpoint_bytes(tmp_path):
     """The checkpoint holds the filled replay rows only (no uninitialised memory): two identical
     runs serialise to the same bytes, timings aside."""

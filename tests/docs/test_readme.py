@@ -103,6 +103,7 @@ ARTEFACTS = {"train": ("checkpoint.pt", "best.pt", "snapshots/epoch_*.pt"),
 READ_KEYS = ("checkpoint", "checkpoints", "resume", "runs", "run", "suites", "reference",
              "localizer.checkpoint",
              "localizer.runs", "pipeline.localizer_checkpoint", "pipeline.policy_checkpoint",
+             "pipeline.policy_resume",
              "env.source.localizer.checkpoint")  # fmt: skip
 PH = "PLACEHOLDER"  # stands for a README placeholder: <time>, <seed 0>, PATH, ...
 SCRIPTS = dict(re.findall(r'^(uwmarl-[\w-]+) = "([\w.:]+)"', (REPO / "pyproject.toml").read_text(),

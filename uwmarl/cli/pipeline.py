@@ -4,7 +4,8 @@
    default ``data=tracking50m physics=shallow20m localizer=cnn``) into ``localizer/``, or reuse
    ``pipeline.localizer_checkpoint``.
 2. **Track.** Train the tracking policy (``algorithm`` / ``train`` / ``env`` groups; default MASAC
-   on ``env=train``) into ``policy/``, or reuse ``pipeline.policy_checkpoint``.
+   on ``env=train``) into ``policy/``, reuse ``pipeline.policy_checkpoint``, or continue an
+   interrupted policy stage (``pipeline.policy_resume``, exact resume).
 3. **Fuse.** Run the evaluation suite (``suite`` group, :mod:`uwmarl.rl.suite`) on the paper
    scenario (``pipeline_eval_env``) with the target position from the trained localizer (the
    field of the true target at the same seafloor sensors, eq 16 noise, the network's estimate
@@ -21,6 +22,7 @@ Table I episode, as Fig 8; the episode itself in ``trajectory.npz``) and ``traje
     uwmarl-pipeline                                  # ~45-60 min on 2 CPU cores
     uwmarl-pipeline profile=quick                    # smoke run, ~1 min
     uwmarl-pipeline pipeline.localizer_checkpoint=PATH pipeline.policy_checkpoint=PATH
+    uwmarl-pipeline pipeline.localizer_checkpoint=PATH pipeline.policy_resume=PATH  # continue
     uwmarl-pipeline pipeline.train_source=localizer pipeline.extra_refresh=[5,10]   # Algorithm 1
 """
 

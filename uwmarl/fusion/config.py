@@ -16,6 +16,10 @@ class PipelineConfig:
     """``checkpoints/best.pt`` of a ``uwmarl-localize`` run to reuse; ``None`` trains one."""
     policy_checkpoint: str | None = None
     """``checkpoint.pt`` of a ``uwmarl-train`` run to reuse; ``None`` trains one."""
+    policy_resume: str | None = None
+    """``policy/checkpoint.pt`` of an interrupted pipeline run (or of a ``uwmarl-train`` run of
+    the same settings): the policy stage continues it to ``train.epochs`` (exact resume, the same
+    run as an uninterrupted one) instead of training from scratch."""
     localizer_epochs: int | None = 15
     """Epochs of the localizer run (``None``: ``localizer.epochs``)."""
     localizer_n_train: int | None = 50_000

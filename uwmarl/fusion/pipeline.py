@@ -3,7 +3,8 @@
 1. **Localize.** Train the tracking-site localizer (stage 1) into ``localizer/``, or reuse
    ``pipeline.localizer_checkpoint``.
 2. **Track.** Train the tracking policy (stage 2; a full ``uwmarl-train`` run folder) into
-   ``policy/``, or reuse ``pipeline.policy_checkpoint``.
+   ``policy/``, reuse ``pipeline.policy_checkpoint``, or continue an interrupted policy stage
+   (``pipeline.policy_resume``).
 3. **Fuse.** Run the evaluation suite (:mod:`uwmarl.rl.suite`) on the paper scenario with the
    target position from the trained localizer (the field of the true target at the same seafloor
    sensors, eq 16 noise, the network's estimate every ``pipeline.refresh_every`` steps), next to
@@ -55,6 +56,9 @@ def check_pipeline(pipe) -> None:
             raise ConfigError(f"pipeline.extra_refresh[{i}] must be an integer >= 1, got {k!r}")
     if len(set(pipe.extra_refresh)) != len(pipe.extra_refresh):
         raise ConfigError(f"pipeline.extra_refresh={list(pipe.extra_refresh)} repeats a value")
+    if pipe.policy_checkpoint and pipe.policy_resume:
+        raise ConfigError("pipeline.policy_checkpoint and pipeline.policy_resume are both set: "
+                          "reuse a finished policy or continue an interrupted one, not both")
 
 
 def train_localizer(pipe, loc, data, physics, *, seed: int, out: Path,
@@ -77,15 +81,17 @@ def train_localizer(pipe, loc, data, physics, *, seed: int, out: Path,
 
 def train_policy(pipe, algorithm, env, train, evaluation, *, seed: int, out: Path,
                  device="cpu") -> str:
-    """Train the stage-2 policy into ``out`` on ``device`` (or reuse ``pipe.policy_checkpoint``);
-    the checkpoint path: the selected ``best.pt`` when ``train.select`` is set, else the last
-    one. The run folder is the one ``uwmarl-train`` writes."""
+    """Train the stage-2 policy into ``out`` on ``device`` (or reuse ``pipe.policy_checkpoint``,
+    or continue ``pipe.policy_resume``); the checkpoint path: the selected ``best.pt`` when
+    ``train.select`` is set, else the last one. The run folder is the one ``uwmarl-train``
+    writes."""
     if pipe.policy_checkpoint:
         return str(pipe.policy_checkpoint)
     from uwmarl.rl.checkpoint import CHECKPOINT
     from uwmarl.rl.train import BEST, train_run
 
-    train_run(algorithm, env, train, evaluation, seed=seed, out_dir=out, device=device)
+    train_run(algorithm, env, train, evaluation, seed=seed, out_dir=out, device=device,
+              resume=pipe.policy_resume or None)  # fmt: skip
     return str(out / (BEST if train.select else CHECKPOINT))
 
 

@@ -264,6 +264,15 @@ def train(
                             device=device)  # fmt: skip
     set_warmup(learner, env, name=warmup_policy, noise=warmup_noise, algorithm=algorithm.name,
                action_mode=env_cfg.action_mode)  # fmt: skip
+    # every object is built before a resumed run's RNG state is restored: building one may draw
+    # from the global generator (the localizer target source initialises a network before it
+    # loads its weights), and a draw after the restore would shift every later epoch
+    eval_env = None
+    if eval_every:
+        eval_env = AUVTrackingEnv(eval_env_config(env_cfg, n_agents=n,
+                                                  action_mode=env_cfg.action_mode),
+                                  num_envs=eval_episodes, seed=eval_seed,
+                                  device=device)  # fmt: skip
     algo_dict, env_dict = dataclasses.asdict(algorithm), dataclasses.asdict(env_cfg)
     history: list[dict] = []
     start = 0
@@ -271,12 +280,6 @@ def train(
         history, start = resume_from(learner, resume, algo_dict=algo_dict, env_cfg=env_cfg,
                                      n_agents=n, epochs=epochs, device=device)  # fmt: skip
     best_score, best_epoch = carry_best(history, resume, out) if select else (-math.inf, 0)
-    eval_env = None
-    if eval_every:
-        eval_env = AUVTrackingEnv(eval_env_config(env_cfg, n_agents=n,
-                                                  action_mode=env_cfg.action_mode),
-                                  num_envs=eval_episodes, seed=eval_seed,
-                                  device=device)  # fmt: skip
     frames_per_epoch = num_envs * steps_per_epoch
     bar = None
     if progress:
