@@ -76,6 +76,7 @@ def test_suite_rows_carry_each_checkpoint_budget(evaluated, tmp_path, monkeypatc
                        and s["scenario"] == r["scenario"])  # fmt: skip
             assert r["track_ratio"] == src["track_ratio"]
     assert walls[1] > walls[0] > 0
+    assert len({r["lineage"] for r in got["rows"]}) == 1  # one training, one line
     # the floors: recomputed here from the rows and the reference's own suite
     ref = {r["scenario"]: r["track_ratio"]
            for r in json.loads((root / "ref" / "suite_rows.json").read_text())}  # fmt: skip

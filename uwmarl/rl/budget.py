@@ -11,6 +11,7 @@ policy=heuristic``) and the floor ``reference - margin``.
 
 from __future__ import annotations
 
+import hashlib
 import json
 from pathlib import Path
 
@@ -24,16 +25,27 @@ METRICS = ("track_ratio", "track_ratio_all", "collisions", "exits")
 
 
 def checkpoint_budget(path: str | Path) -> dict:
-    """``{"epoch", "frames", "updates", "wall_min"}`` of a checkpoint: its epoch, the frames and
-    updates after it, and the summed collection + update time of its epochs in minutes."""
+    """``{"epoch", "frames", "updates", "wall_min", "lineage"}`` of a checkpoint: its epoch, the
+    frames and updates after it, the summed collection + update time of its epochs in minutes,
+    and the training it belongs to (a digest of its first history row, which a resumed run
+    carries over: a run continued into another folder stays one line)."""
     state = load_checkpoint(path)
     epoch, hist = int(state["epoch"]), state["history"][: int(state["epoch"])]
-    if len(hist) < epoch:
+    if not hist or len(hist) < epoch:
         raise ConfigError(f"checkpoint {path} holds {len(hist)} history rows for {epoch} epochs")
     wall = sum(r.get("time/collect_s", 0.0) + r.get("time/learn_s", 0.0) for r in hist)
-    last = hist[-1] if hist else {}
-    return {"epoch": epoch, "frames": int(last.get("frames", 0)),
-            "updates": int(last.get("updates", 0)), "wall_min": wall / 60.0}  # fmt: skip
+    first = json.dumps(hist[0], sort_keys=True, default=str).encode()
+    return {"epoch": epoch, "frames": int(hist[-1].get("frames", 0)),
+            "updates": int(hist[-1].get("updates", 0)), "wall_min": wall / 60.0,
+            "lineage": hashlib.sha256(first).hexdigest()[:12]}  # fmt: skip
+
+
+def run_seed(run: str | Path) -> int | None:
+    """The seed in a training run folder's ``run.json`` (``None`` if it has none)."""
+    try:
+        return int(json.loads((Path(run) / "run.json").read_text())["seed"])
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
 
 
 def training_run(path: str | Path) -> str:
@@ -99,7 +111,7 @@ def floors_met(rows: list[dict], reference: dict[str, float], *, margin: float,
         missed = sorted({r["scenario"] for r in rs if r["scenario"] in reference and (
             r["track_ratio"] < reference[r["scenario"]] - margin
             or r.get("collisions", 0.0) > max_contacts)})  # fmt: skip
-        b = {k: rs[0][k] for k in ("run", "epoch", "frames", "updates", "wall_min")}
+        b = {k: rs[0][k] for k in ("run", "lineage", "epoch", "frames", "updates", "wall_min")}
         out.append({"checkpoint": path, **b, "met": not missed, "missed": missed})
     return out
 
@@ -107,20 +119,25 @@ def floors_met(rows: list[dict], reference: dict[str, float], *, margin: float,
 def suite_vs_wall_time(rows: list[dict], reference: dict[str, float] | None = None, *,
                        margin: float = 0.02, key: str = "track_ratio") -> Figure:
     """One panel per scenario: ``key`` of every checkpoint against its run's training wall time,
-    a line per run (points in epoch order), the reference value dashed and the floor dotted."""
+    a line per training (``lineage``: a resumed run continues its line; points in wall-time
+    order), the reference value dashed and the floor dotted."""
     scenarios = list(dict.fromkeys(r["scenario"] for r in rows))
-    runs = list(dict.fromkeys(r["run"] for r in rows))
+    runs = list(dict.fromkeys(r["lineage"] for r in rows))
+    label = {}
+    for r in rows:
+        seed = run_seed(r["run"])
+        label.setdefault(r["lineage"], f"seed {seed}" if seed is not None else r["lineage"])
     cols = min(len(scenarios), 3) or 1
     nrows = -(-len(scenarios) // cols) or 1
     fig = Figure(figsize=(4.6 * cols, 3.6 * nrows), dpi=110)
     for i, sc in enumerate(scenarios):
         ax = fig.add_subplot(nrows, cols, i + 1)
         for j, run in enumerate(runs):
-            pts = sorted((r["wall_min"], r[key]) for r in rows
-                         if r["scenario"] == sc and r["run"] == run)  # fmt: skip
+            pts = sorted({(r["wall_min"], r[key]) for r in rows
+                          if r["scenario"] == sc and r["lineage"] == run})  # fmt: skip
             if pts:
                 x, y = zip(*pts)
-                ax.plot(x, y, marker="o", ms=3, color=f"C{j % 10}", label=f"run {j}")
+                ax.plot(x, y, marker="o", ms=3, color=f"C{j % 10}", label=label[run])
         if reference and sc in reference:
             ax.axhline(reference[sc], color="k", ls="--", lw=1, label="reference")
             ax.axhline(reference[sc] - margin, color="k", ls=":", lw=1, label="floor")
