@@ -30,8 +30,8 @@ def _call(main, *args: str) -> None:
 
 @pytest.fixture(scope="module")
 def evaluated(tmp_path_factory):
-    """A 2-epoch run with a snapshot after epoch 1, the quick suite of the snapshot and the last
-    checkpoint, and the heuristic's quick suite."""
+    """A 2-epoch run with a snapshot after epoch 1, the quick suite (two of its scenarios) of the
+    snapshot and the last checkpoint, and the heuristic's."""
     from uwmarl.cli.eval import main as eval_main
     from uwmarl.cli.train import main as train_main
 
@@ -40,9 +40,10 @@ def evaluated(tmp_path_factory):
     _call(train_main, "profile=quick", "train.epochs=2", "train.snapshot_every=1",
           f"hydra.run.dir={run}")  # fmt: skip
     ckpts = [str(snapshot_path(run, 1)), str(run / CHECKPOINT)]
-    _call(eval_main, "profile=quick", "suite=quick", f"checkpoints=[{','.join(ckpts)}]",
+    two = "suite.scenarios=[table1,random_starts]"  # two scenarios keep it short
+    _call(eval_main, "profile=quick", "suite=quick", two, f"checkpoints=[{','.join(ckpts)}]",
           f"hydra.run.dir={root / 'suite'}")  # fmt: skip
-    _call(eval_main, "profile=quick", "suite=quick", "policy=heuristic",
+    _call(eval_main, "profile=quick", "suite=quick", two, "policy=heuristic",
           f"hydra.run.dir={root / 'ref'}")  # fmt: skip
     return root, run, ckpts
 
