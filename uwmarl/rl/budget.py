@@ -18,9 +18,9 @@ from pathlib import Path
 from matplotlib.figure import Figure
 
 from uwmarl.rl.checkpoint import SNAPSHOTS, load_checkpoint
+from uwmarl.rl.suite import ROWS, checkpoint_index
 from uwmarl.utils import ConfigError
 
-ROWS = "suite_rows.json"
 METRICS = ("track_ratio", "track_ratio_all", "collisions", "exits")
 
 
@@ -76,10 +76,10 @@ def budget_rows(folders: list[str | Path]) -> list[dict]:
                               "policy's suite): pass it as reference=")  # fmt: skip
         paths = data["checkpoints"]
         for r in data["rows"]:
-            label = str(r["policy"])
-            if "#" not in label:
+            i = checkpoint_index(str(r["policy"]))
+            if i is None:
                 continue  # the mean over checkpoints
-            path = paths[int(label.rsplit("#", 1)[1])]
+            path = paths[i]
             if path not in budgets:
                 budgets[path] = checkpoint_budget(path)
             out.append({"checkpoint": path, "run": training_run(path), **budgets[path],
@@ -149,4 +149,3 @@ def suite_vs_wall_time(rows: list[dict], reference: dict[str, float] | None = No
             ax.legend(fontsize=7)
     fig.tight_layout()
     return fig
-

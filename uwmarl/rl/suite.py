@@ -51,6 +51,20 @@ from uwmarl.utils import ConfigError
 from uwmarl.utils.io import json_safe
 
 SUITE_TAG = 0x5017E  # separates suite seed streams from training's (rl.train.epoch_seed)
+ROWS = "suite_rows.json"
+"""The rows a suite report writes: a list (one policy), or ``{"checkpoints", "rows"}`` for one
+checkpoint per training seed, each seed's rows labelled by :func:`seed_label`."""
+
+
+def seed_label(label: str, i: int) -> str:
+    """The ``policy`` of the rows of checkpoint ``i`` in a :func:`seeds_report`."""
+    return f"{label} #{i}"
+
+
+def checkpoint_index(policy: str) -> int | None:
+    """The checkpoint index of a :func:`seeds_report` row's ``policy`` (``None``: the mean)."""
+    head, sep, tail = policy.rpartition(" #")
+    return int(tail) if sep and tail.isdigit() else None
 
 
 
@@ -387,7 +401,7 @@ def suite_report(policy: PolicyUnderTest, env_cfg: EnvConfig, s: SuiteConfig, ou
     meta = {"suite": s.name, "policy": policy.label, "source": policy.source,
             "n_agents": policy.n_agents, "seed": s.seed}  # fmt: skip
     atomic_write_json(out / "suite.json", {**meta, **flat})
-    atomic_write_json(out / "suite_rows.json", rows)
+    atomic_write_json(out / ROWS, rows)
     table = markdown_table(rows)
     atomic_write_text(out / "suite.md", table)
     for name, (td, scene) in rollouts.items():
@@ -409,11 +423,11 @@ def seeds_report(paths: list[str], env_cfg: EnvConfig, s: SuiteConfig, out, log=
         log(f"-- {path}")
         rows, _, _ = run_suite(pol, env_cfg, s, log=log, device=device)
         for r in rows:
-            r["policy"] = f"{pol.label} #{i}"
+            r["policy"] = seed_label(pol.label, i)
         per_seed.append(rows)
     mean = across_seeds(per_seed, f"{pol.label}, {len(paths)} seeds")
     rows = [r for group in zip(*per_seed, mean) for r in group]
-    atomic_write_json(out / "suite_rows.json", {"checkpoints": paths, "rows": rows})
+    atomic_write_json(out / ROWS, {"checkpoints": paths, "rows": rows})
     table = markdown_table(rows)
     atomic_write_text(out / "suite.md", table)
     return table
