@@ -141,6 +141,24 @@ def test_wall_margin_charges_only_the_agent_near_a_wall():
     assert torch.allclose(rewards[2], want, atol=0.5)  # the AUVs barely move in one step
 
 
+def test_obstacle_margin_charges_only_the_agent_near_an_obstacle():
+    from uwmarl.envs import AUVTrackingEnv
+    from uwmarl.envs.config import EnvConfig, RewardConfig
+
+    # AUV 0 starts 3 m from the centre of the obstacle at (-20, 10) (radius 2 m, hull 0.5 m:
+    # a 0.5 m gap), AUV 1 in open water; eq 21 is the same in every case (no other term moves)
+    rewards = []
+    for margin in (0.0, 0.4, 2.0):
+        cfg = EnvConfig(auv_starts_m=[[-20.0, 13.0], [0.0, -5.0]],
+                        reward=RewardConfig(obstacle_margin_m=margin))  # fmt: skip
+        env = AUVTrackingEnv(cfg, num_envs=1)
+        td = env.reset().set(("agents", "action"), torch.zeros(1, 2, 2))
+        rewards.append(env.step(td)["next", "agents", "reward"][0, :, 0])
+    assert torch.equal(rewards[0], rewards[1])  # 0.5 m gap: outside a 0.4 m margin
+    want = rewards[0] - torch.tensor([500.0 * (1 - 0.5 / 2.0), 0.0])
+    assert torch.allclose(rewards[2], want, atol=0.5)  # the AUVs barely move in one step
+
+
 @pytest.mark.parametrize("terminate_on_exit", [True, False])
 def test_termination_penalty_charges_only_the_agent_that_ends_the_episode(terminate_on_exit):
     from torchrl.envs.utils import step_mdp

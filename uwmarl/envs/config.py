@@ -128,6 +128,10 @@ class RewardConfig:
     """Beyond the paper (0 = off): add to r_A a graded wall penalty, ``-collision_scale`` with
     the hull at a site wall falling linearly to 0 at this gap in m (eq 21 counts obstacles and
     team-mates only, so nothing but the episode's end warns an AUV off the boundary)."""
+    obstacle_margin_m: float = 0.0
+    """Beyond the paper (0 = off): add to r_A a graded obstacle penalty, ``-collision_scale``
+    with the hull at the nearest obstacle's surface falling linearly to 0 at this gap in m (eq 21
+    alone is flat inside ``safe_distance_m`` and 0 beyond it)."""
     termination_penalty: float = 0.0
     """Beyond the paper (0 = off): subtracted from r_A of each AUV whose contact or site exit
     ends the episode (only where that event terminates: ``terminate_on_collision`` /

@@ -92,8 +92,9 @@ def exploration_reward(
 def proximity_penalty(gap_m: Tensor, margin_m: float, *, scale: float) -> Tensor:
     """A graded proximity term (beyond the paper, off by default): ``-scale * clip(1 - gap /
     margin, 0, 1)`` for a gap in m: the hull-to-hull gap to the nearest team-mate
-    (``mate_margin_m``; the penalty starts ``margin_m`` before the safe distance of eq 21) or the
-    hull's gap to the nearest site wall (``wall_margin_m``); ``-scale`` at contact."""
+    (``mate_margin_m``; the penalty starts ``margin_m`` before the safe distance of eq 21), the
+    hull's gap to the nearest site wall (``wall_margin_m``) or to the nearest obstacle's surface
+    (``obstacle_margin_m``); ``-scale`` at contact."""
     return -scale * (1.0 - gap_m / margin_m).clamp(0.0, 1.0)
 
 
@@ -125,8 +126,8 @@ def step_reward(geo: dict, prev_dist_m: Tensor, ended: Tensor, rc, *, safe_dista
     """Eq 25 per AUV (B, N, 1) from eqs 21-24 for one env step: ``geo`` the step's geometry
     (:func:`uwmarl.envs.observation.geometry`), ``prev_dist_m`` (B, N) the target distances
     before it, ``ended`` (B, N) the AUVs whose contact or exit ends the episode, ``rc`` the
-    :class:`~uwmarl.envs.config.RewardConfig` (with the optional graded team-mate and wall
-    penalties and the optional termination penalty)."""
+    :class:`~uwmarl.envs.config.RewardConfig` (with the optional graded team-mate, wall and
+    obstacle penalties and the optional termination penalty)."""
     d_tgt = geo["d_tgt"]
     r_a = collision_reward(torch.minimum(geo["min_obs"], geo["min_mate"]), safe_distance_m,
                            scale=rc.collision_scale, max_ratio=rc.max_ratio,
@@ -136,6 +137,9 @@ def step_reward(geo: dict, prev_dist_m: Tensor, ended: Tensor, rc, *, safe_dista
                                       scale=rc.collision_scale)  # fmt: skip
     if rc.wall_margin_m > 0:
         r_a = r_a + proximity_penalty(geo["min_wall"] - radius_m, rc.wall_margin_m,
+                                      scale=rc.collision_scale)  # fmt: skip
+    if rc.obstacle_margin_m > 0:  # min_obs is centre to surface (the site diagonal if none)
+        r_a = r_a + proximity_penalty(geo["min_obs"] - radius_m, rc.obstacle_margin_m,
                                       scale=rc.collision_scale)  # fmt: skip
     if rc.termination_penalty > 0:
         r_a = r_a - rc.termination_penalty * ended.to(r_a.dtype)

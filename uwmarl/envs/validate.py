@@ -168,7 +168,7 @@ def validate_env_config(
     for key in ("eps_a", "eps_t", "eps_e", "eps_c", "scale"):
         _finite(f"reward.{key}", getattr(r, key))
     for key in ("collision_scale", "tracking_scale", "exploration_scale", "mate_margin_m",
-                "wall_margin_m", "termination_penalty"):
+                "wall_margin_m", "obstacle_margin_m", "termination_penalty"):
         _nonneg(f"reward.{key}", getattr(r, key))
     if _finite("reward.max_ratio", r.max_ratio) < 1:
         _fail("reward.max_ratio", f"must be >= 1, got {r.max_ratio}")
