@@ -34,6 +34,7 @@ BAD = [
     (dict(n_agents=3, auv_starts_m=[[0.0, 0.0], [3.0, 0.0]]), "env.auv_starts_m needs"),
     (dict(max_steps=0), "env.max_steps"),
     (dict(reward=RewardConfig(termination_penalty=-1.0)), "env.reward.termination_penalty"),
+    (dict(reward=RewardConfig(obstacle_margin_m=-0.5)), "env.reward.obstacle_margin_m"),
     (dict(obstacle_layout="shuffled"), "env.obstacle_layout must be one of"),
     (dict(obstacle_layout="random"), "env.obstacle_layout = 'random' needs random_start=true"),
     (dict(obstacle_layout="random", random_start=True, layout_min_gap_m=30.0),
