@@ -124,33 +124,18 @@ def test_mate_margin_changes_only_the_close_agents_reward():
     assert torch.allclose(rewards[2], want, atol=0.5)  # the AUVs barely move in one step
 
 
-def test_wall_margin_charges_only_the_agent_near_a_wall():
+# AUV 0 starts with a 0.5 m hull gap to the thing a margin guards, AUV 1 in open water: 1 m from
+# the east wall; 3 m from the centre of the obstacle at (-20, 10) (radius 2 m, hull 0.5 m)
+@pytest.mark.parametrize("key, start", [("wall_margin_m", [24.0, 0.0]),
+                                        ("obstacle_margin_m", [-20.0, 13.0])])
+def test_wall_and_obstacle_margins_charge_only_the_agent_near_them(key, start):
     from uwmarl.envs import AUVTrackingEnv
     from uwmarl.envs.config import EnvConfig, RewardConfig
 
-    # AUV 0 starts 1 m from the east wall (hull gap 0.5 m), AUV 1 in open water
     rewards = []
     for margin in (0.0, 0.4, 2.0):
-        cfg = EnvConfig(auv_starts_m=[[24.0, 0.0], [0.0, -15.0]],
-                        reward=RewardConfig(wall_margin_m=margin))  # fmt: skip
-        env = AUVTrackingEnv(cfg, num_envs=1)
-        td = env.reset().set(("agents", "action"), torch.zeros(1, 2, 2))
-        rewards.append(env.step(td)["next", "agents", "reward"][0, :, 0])
-    assert torch.equal(rewards[0], rewards[1])  # 0.5 m gap: outside a 0.4 m margin
-    want = rewards[0] - torch.tensor([500.0 * (1 - 0.5 / 2.0), 0.0])
-    assert torch.allclose(rewards[2], want, atol=0.5)  # the AUVs barely move in one step
-
-
-def test_obstacle_margin_charges_only_the_agent_near_an_obstacle():
-    from uwmarl.envs import AUVTrackingEnv
-    from uwmarl.envs.config import EnvConfig, RewardConfig
-
-    # AUV 0 starts 3 m from the centre of the obstacle at (-20, 10) (radius 2 m, hull 0.5 m:
-    # a 0.5 m gap), AUV 1 in open water; eq 21 is the same in every case (no other term moves)
-    rewards = []
-    for margin in (0.0, 0.4, 2.0):
-        cfg = EnvConfig(auv_starts_m=[[-20.0, 13.0], [0.0, -5.0]],
-                        reward=RewardConfig(obstacle_margin_m=margin))  # fmt: skip
+        cfg = EnvConfig(auv_starts_m=[start, [0.0, -15.0]],
+                        reward=RewardConfig(**{key: margin}))  # fmt: skip
         env = AUVTrackingEnv(cfg, num_envs=1)
         td = env.reset().set(("agents", "action"), torch.zeros(1, 2, 2))
         rewards.append(env.step(td)["next", "agents", "reward"][0, :, 0])
