@@ -1,8 +1,9 @@
 # @package _global_
 # The from-scratch MASAC recipe, sixth version (README "Wider safety margins"): recipe=scratch_v5
-# with the graded proximity penalties reaching further out, the remedy for the sporadic contacts
-# (team-mates first, then obstacles) that end v5's held-out episodes. Direct actions, no scripted
-# tracker anywhere. Each line is a difference from recipe=scratch_v5:
+# with the graded proximity penalties reaching further out, aimed at the sporadic contacts
+# (team-mates first, then obstacles) that end v5's held-out episodes; tried and not adopted (no
+# fewer contacts at 100 epochs, the other layouts and the all-AUV ratio worse). Direct actions,
+# no scripted tracker anywhere. Each line is a difference from recipe=scratch_v5:
 defaults:
   - scratch_v5
   - _self_
