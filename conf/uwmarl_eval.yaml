@@ -7,3 +7,4 @@ defaults:
 checkpoint: null  # PATH of a checkpoint.pt (policy=checkpoint)
 checkpoints: null  # with suite=...: [PATH, PATH, ...], one per training seed (mean +- CI over seeds)
 policy: checkpoint  # checkpoint | heuristic | random
+actor: deployed  # deployed | learned: a checkpoint's deployed policy (with algorithm.actor_ema the weight average) or the actor its updates trained

@@ -75,6 +75,11 @@ def test_the_suite_deploys_the_average(tmp_path):
     assert all(torch.equal(learned[k], v) for k, v in saved.items())
     actor = _weights(make_learner_like(kw, tmp_path).actor)
     assert any(not torch.equal(a, d) for a, d in zip(actor, _weights(deployed)))
+    # actor=learned: the trained actor of the same checkpoint, under its own label
+    learned_pol = checkpoint_policy_under_test(tmp_path / CHECKPOINT, actor="learned")
+    net = learned_pol.make(AUVTrackingEnv(kw["env_cfg"], num_envs=2, seed=0))
+    assert learned_pol.label == "masac (learned)"
+    assert all(torch.equal(a, b) for a, b in zip(actor, _weights(net)))
 
 
 def make_learner_like(kw: dict, run) -> OffPolicyLearner:
@@ -88,6 +93,16 @@ def make_learner_like(kw: dict, run) -> OffPolicyLearner:
                             n_agents=kw["env_cfg"].n_agents)  # fmt: skip
     learner.load_policy_state(load_checkpoint(run / CHECKPOINT)["learner"])
     return learner
+
+
+def test_actor_choice_errors_name_the_key():
+    from uwmarl.rl.suite import named_policy_under_test
+    from uwmarl.utils import ConfigError
+
+    with pytest.raises(ConfigError, match=r"^actor='best': use deployed or learned$"):
+        named_policy_under_test("checkpoint", "x.pt", 2, actor="best")
+    with pytest.raises(ConfigError, match=r"actor='learned' picks .*\(policy='heuristic'\)"):
+        named_policy_under_test("heuristic", None, 2, actor="learned")
 
 
 def test_ppo_refuses_an_actor_average():

@@ -6,6 +6,7 @@
     uwmarl-eval policy=random env.n_agents=1
     uwmarl-eval suite=default checkpoint=PATH           # the held-out evaluation suite
     uwmarl-eval suite=default policy=heuristic          # its reference rows
+    uwmarl-eval suite=default checkpoint=PATH actor=learned   # the trained actor, not its average
 
 Any ``env.*`` override applies (obstacles, starts, target motion, target source); the AUV count of
 a checkpoint is the one it was trained with. Episodes run without target respawns
@@ -19,6 +20,8 @@ table), ``suite.json`` (flat, ``<scenario>/<metric>`` and ``<scenario>/<metric>_
 ``suite_rows.json`` and ``trajectory_<scenario>.png`` (its episode in ``trajectory_<scenario>.npz``,
 :func:`uwmarl.envs.render.load_episode`). ``checkpoints=[A,B,C]`` (one checkpoint per
 training seed) runs the suite for each and adds, per scenario, the mean and 95 % CI over seeds.
+``actor=learned`` evaluates the actor the updates trained instead of the deployed policy (they
+differ only in a run with ``algorithm.actor_ema``, whose deployed policy is the weight average).
 """
 
 from __future__ import annotations
@@ -29,7 +32,7 @@ from omegaconf import DictConfig
 from uwmarl.cli._hydra import cli, run_dir
 from uwmarl.config import to_object
 from uwmarl.rl.evaluate import evaluate_report
-from uwmarl.rl.suite import named_policy_under_test, seeds_report, suite_report
+from uwmarl.rl.suite import check_actor, named_policy_under_test, seeds_report, suite_report
 from uwmarl.utils.device import resolve_device
 
 
@@ -37,7 +40,7 @@ def policy_under_test(cfg: DictConfig, n_agents: int, device="cpu"):
     """The ``policy`` / ``checkpoint`` keys as a policy to evaluate (a checkpoint's actor on
     ``device``)."""
     return named_policy_under_test(str(cfg.policy), cfg.get("checkpoint"), n_agents,
-                                   device=device)  # fmt: skip
+                                   device=device, actor=str(cfg.actor))  # fmt: skip
 
 
 def task(cfg: DictConfig) -> None:
@@ -48,7 +51,9 @@ def task(cfg: DictConfig) -> None:
         s = to_object(cfg.suite)
         paths = list(cfg.get("checkpoints") or [])
         if paths:  # several training seeds: every seed's rows and the mean +- CI over seeds
-            print(seeds_report(paths, env_cfg, s, run_dir(), log=print, device=device), end="")
+            check_actor(str(cfg.actor))
+            print(seeds_report(paths, env_cfg, s, run_dir(), log=print, device=device,
+                               actor=str(cfg.actor)), end="")  # fmt: skip
         else:
             pol = policy_under_test(cfg, s.n_agents or env_cfg.n_agents, device)
             print(suite_report(pol, env_cfg, s, run_dir(), log=print, device=device), end="")

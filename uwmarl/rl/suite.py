@@ -215,17 +215,32 @@ class PolicyUnderTest:
     obs_layout: dict | None = None  # a checkpoint's OBS_LAYOUT_KEYS settings (None: the env's)
 
 
-def checkpoint_policy_under_test(path, device: torch.device | str = "cpu") -> PolicyUnderTest:
+#: ``actor=<name>``: which of a checkpoint's actors to evaluate. ``deployed`` is the policy the run
+#: deploys (with ``algorithm.actor_ema`` the weight average, otherwise the learned actor);
+#: ``learned`` the actor the gradient updates train (the same network without an average)
+ACTORS = ("deployed", "learned")
+
+
+def check_actor(actor: str) -> None:
+    """ConfigError naming ``actor=`` unless it is one of :data:`ACTORS`."""
+    if actor not in ACTORS:
+        raise ConfigError(f"actor={actor!r}: use {' or '.join(ACTORS)}")
+
+
+def checkpoint_policy_under_test(path, device: torch.device | str = "cpu",
+                                 actor: str = "deployed") -> PolicyUnderTest:
     """A training checkpoint's deterministic actor on ``device`` (the checkpoint, written on any
-    device, is mapped there), with its AUV count and action space."""
+    device, is mapped there), with its AUV count and action space; ``actor`` one of
+    :data:`ACTORS`."""
     return state_policy_under_test(load_checkpoint(path, device=device), str(path),
-                                   device=device)  # fmt: skip
+                                   device=device, actor=actor)  # fmt: skip
 
 
-def state_policy_under_test(state: dict, source: str,
-                            device: torch.device | str = "cpu") -> PolicyUnderTest:
+def state_policy_under_test(state: dict, source: str, device: torch.device | str = "cpu",
+                            actor: str = "deployed") -> PolicyUnderTest:
     """As :func:`checkpoint_policy_under_test`, for a checkpoint already loaded (on ``device``)
     from ``source``."""
+    check_actor(actor)
     trained = state["env"]
     n, k = trained["n_agents"], len(trained["obstacles_m"])
     mode, scale = trained_action_space(state)
@@ -240,11 +255,13 @@ def state_policy_under_test(state: dict, source: str,
             learner = build_learner(algo, obs_dim=obs_dim, action_spec=action_spec, n_agents=n,
                                     device=device)  # fmt: skip
             learner.load_policy_state(state["learner"])
-            cache["actor"] = learner.policy
+            cache["actor"] = learner.actor if actor == "learned" else learner.policy
         return cache["actor"]
 
     layout = {key: trained.get(key, default) for key, default in OBS_LAYOUT_KEYS.items()}
-    return PolicyUnderTest(algo.name, n, make, mode, scale, n_obstacles=k, source=source,
+    # the learned actor of a run with a weight average is another policy: its rows say so
+    label = f"{algo.name} (learned)" if actor == "learned" and algo.actor_ema else algo.name
+    return PolicyUnderTest(label, n, make, mode, scale, n_obstacles=k, source=source,
                            obs_layout=layout)
 
 
@@ -375,14 +392,19 @@ def markdown_table(rows: list[dict]) -> str:
 
 
 def named_policy_under_test(name: str, checkpoint: str | None, n_agents: int,
-                            device: torch.device | str = "cpu") -> PolicyUnderTest:
-    """``policy=<name>`` (``checkpoint`` with ``checkpoint=PATH``, its actor on ``device``, or a
-    reference policy) as a policy to evaluate; ConfigError naming the key otherwise."""
+                            device: torch.device | str = "cpu",
+                            actor: str = "deployed") -> PolicyUnderTest:
+    """``policy=<name>`` (``checkpoint`` with ``checkpoint=PATH``, its ``actor`` on ``device``,
+    or a reference policy) as a policy to evaluate; ConfigError naming the key otherwise."""
+    check_actor(actor)
     if name == "checkpoint":
         if not checkpoint:
             raise ConfigError("checkpoint= is required with policy=checkpoint "
                               f"(or policy={'|'.join(REFERENCE_POLICIES)})")  # fmt: skip
-        return checkpoint_policy_under_test(checkpoint, device=device)
+        return checkpoint_policy_under_test(checkpoint, device=device, actor=actor)
+    if actor != "deployed":
+        raise ConfigError(f"actor={actor!r} picks a checkpoint's actor: it needs "
+                          f"policy=checkpoint (policy={name!r})")  # fmt: skip
     if name in REFERENCE_POLICIES:
         return reference_policy_under_test(name, n_agents)
     raise ConfigError(f"policy={name!r}: use checkpoint, {', '.join(REFERENCE_POLICIES)}")
@@ -411,7 +433,7 @@ def suite_report(policy: PolicyUnderTest, env_cfg: EnvConfig, s: SuiteConfig, ou
 
 
 def seeds_report(paths: list[str], env_cfg: EnvConfig, s: SuiteConfig, out, log=print,
-                 device: torch.device | str = "cpu") -> str:
+                 device: torch.device | str = "cpu", actor: str = "deployed") -> str:
     """The suite for one checkpoint per training seed (actors and envs on ``device``): every
     seed's rows and, per scenario, the mean and 95 % CI over seeds (``suite_rows.json``,
     ``suite.md``, the table returned)."""
@@ -419,7 +441,7 @@ def seeds_report(paths: list[str], env_cfg: EnvConfig, s: SuiteConfig, out, log=
 
     per_seed = []
     for i, path in enumerate(paths):
-        pol = checkpoint_policy_under_test(path, device=device)
+        pol = checkpoint_policy_under_test(path, device=device, actor=actor)
         log(f"-- {path}")
         rows, _, _ = run_suite(pol, env_cfg, s, log=log, device=device)
         for r in rows:
@@ -427,7 +449,7 @@ def seeds_report(paths: list[str], env_cfg: EnvConfig, s: SuiteConfig, out, log=
         per_seed.append(rows)
     mean = across_seeds(per_seed, f"{pol.label}, {len(paths)} seeds")
     rows = [r for group in zip(*per_seed, mean) for r in group]
-    atomic_write_json(out / ROWS, {"checkpoints": paths, "rows": rows})
+    atomic_write_json(out / ROWS, {"checkpoints": paths, "actor": actor, "rows": rows})
     table = markdown_table(rows)
     atomic_write_text(out / "suite.md", table)
     return table
