@@ -163,13 +163,22 @@ def test_ppo_refuses_the_compiled_update():
 
 
 def _bf16_matmuls() -> bool:
-    """Whether ``medium`` changes a float32 product here (oneDNN with bfloat16 on this CPU)."""
+    """Whether ``medium`` changes float32 products here (oneDNN with bfloat16 on this CPU): the
+    gradients of a small MLP, forward and backward, as in an update (some CPUs round only the
+    backward's products)."""
     from uwmarl.utils import matmul_precision
 
-    a = torch.randn(64, 64, generator=torch.Generator().manual_seed(0))
-    exact = a @ a
+    def grads() -> list[torch.Tensor]:
+        g = torch.Generator().manual_seed(0)
+        w1, w2 = (torch.randn(128, 70, generator=g).requires_grad_(),
+                  torch.randn(1, 128, generator=g).requires_grad_())  # fmt: skip
+        x = torch.randn(256, 70, generator=g)
+        torch.relu(x @ w1.T).matmul(w2.T).square().mean().backward()
+        return [w1.grad, w2.grad]
+
+    exact = grads()
     with matmul_precision("medium"):
-        return not torch.equal(a @ a, exact)
+        return any(not torch.equal(a, b) for a, b in zip(grads(), exact))
 
 
 @pytest.mark.parametrize("fast", [False, True])
