@@ -32,7 +32,7 @@ from omegaconf import DictConfig
 from uwmarl.cli._hydra import cli, run_dir
 from uwmarl.config import to_object
 from uwmarl.rl.evaluate import evaluate_report
-from uwmarl.rl.suite import check_actor, named_policy_under_test, seeds_report, suite_report
+from uwmarl.rl.suite import named_policy_under_test, seeds_report, suite_report
 from uwmarl.utils.device import resolve_device
 
 
@@ -51,7 +51,6 @@ def task(cfg: DictConfig) -> None:
         s = to_object(cfg.suite)
         paths = list(cfg.get("checkpoints") or [])
         if paths:  # several training seeds: every seed's rows and the mean +- CI over seeds
-            check_actor(str(cfg.actor))
             print(seeds_report(paths, env_cfg, s, run_dir(), log=print, device=device,
                                actor=str(cfg.actor)), end="")  # fmt: skip
         else:
