@@ -70,7 +70,6 @@ DELIBERATE: dict[str, dict[str, str]] = {
         "algorithm.fast_update": "recipe=scratch_v2",
         "train.eval_every": "recipe=scratch_v2",
         "train.eval_seeds": "recipe=scratch_v2",
-        "train.select": "recipe=scratch_v2",
         # recipe=scratch_v3: the third version on top of it
         "algorithm.hidden": "recipe=scratch_v3",
         "algorithm.updates_per_frame": "recipe=scratch_v3",
@@ -80,8 +79,13 @@ DELIBERATE: dict[str, dict[str, str]] = {
         "env.reward.wall_margin_m": "recipe=scratch_v4",
         "env.target.motion": "recipe=scratch_v4",
         "env.target.flee_fraction": "recipe=scratch_v4",
-        # recipe=scratch_v5: the fifth version on top of it (make run's recipe)
+        # recipe=scratch_v5: the fifth version on top of it
         "algorithm.actor_own_critic": "recipe=scratch_v5",
+        # recipe=scratch_v7: the seventh on top of scratch_v5 (make run's recipe; it sets
+        # train.select back to the default, so scratch_v2's selection is no delta here)
+        "algorithm.actor_ema": "recipe=scratch_v7",
+        "train.epochs": "recipe=scratch_v7",
+        "train.snapshot_every": "recipe=scratch_v7",
         # the root's own line: fixes extrapolated between refreshes
         "pipeline.predict": "uwmarl_pipeline.yaml",
     },
@@ -192,6 +196,17 @@ def _selected(defaults: list) -> dict[str, str]:
     return out
 
 
+def global_inherited(conf: Path, group: str, defaults: list) -> dict:
+    """What a ``_global_`` group option's same-group defaults (``recipe/scratch_v7``'s
+    ``scratch_v5``, in turn its ``scratch_v4``, ...) set before its own values, merged in order."""
+    ref = OmegaConf.create()
+    for entry in defaults:
+        if isinstance(entry, str) and entry != "_self_":
+            sub_defaults, sub_values, _ = _split(conf / group / f"{entry}.yaml")
+            ref = OmegaConf.merge(ref, global_inherited(conf, group, sub_defaults), sub_values)
+    return OmegaConf.to_container(ref, resolve=False)
+
+
 def conf_restatements(conf: Path) -> list[str]:
     """``file:key`` for every value a YAML file under ``conf`` restates (see the module doc)."""
     found = []
@@ -206,6 +221,8 @@ def conf_restatements(conf: Path) -> list[str]:
             keys = restatements(values, OmegaConf.to_container(reference, resolve=False))
         else:  # a root or a _global_ file: each group key against the option it selects
             chosen, keys = _selected(defaults), []
+            grouped = len(rel.parts) > 1
+            inherited = global_inherited(conf, str(rel.parent), defaults) if grouped else {}
             for g, sub in values.items():
                 if g == "hydra" or not isinstance(sub, dict) or not (conf / g).is_dir():
                     continue
@@ -216,6 +233,9 @@ def conf_restatements(conf: Path) -> list[str]:
                     if stored is None:
                         continue
                     reference = OmegaConf.to_container(stored, resolve=False)
+                if g in inherited:  # a parent recipe's value is the one to restate
+                    reference = OmegaConf.to_container(
+                        OmegaConf.merge(reference, inherited[g]), resolve=False)
                 keys += restatements(sub, reference, f"{g}.")
         found += [f"{rel}:{k}" for k in keys]
     return found
@@ -265,11 +285,14 @@ def test_the_checkers_report_planted_values(tmp_path):
         f.write("random_start: true\nauv:\n  mass_kg: 30.48\n")  # inherited from train; default
     with (conf / "recipe" / "paper.yaml").open("a") as f:
         f.write("algorithm:\n  gamma: 0.99\n")  # a _global_ file restating the schema default
+    with (conf / "recipe" / "scratch_v5.yaml").open("a") as f:
+        f.write("train:\n  select: safe_track\n")  # restating scratch_v2's value (inherited)
     assert conf_restatements(conf) == [
         "algorithm/isac.yaml:hidden",
         "env/evasive.yaml:random_start",
         "env/evasive.yaml:auv.mass_kg",
         "recipe/paper.yaml:algorithm.gamma",
+        "recipe/scratch_v5.yaml:train.select",
     ]
     (conf / "recipe" / "paper.yaml").write_text("# @package _global_\nalgorithm:\n  gamma: 0.9\n")
     assert _root_deltas("uwmarl_train", conf) == ["algorithm.gamma"]

@@ -105,11 +105,36 @@ def test_actor_choice_errors_name_the_key():
         named_policy_under_test("heuristic", None, 2, actor="learned")
 
 
-def test_ppo_refuses_an_actor_average():
-    from uwmarl.rl.config import AlgorithmConfig
-    from uwmarl.rl.registry import build_learner
-    from uwmarl.utils import ConfigError
+def test_ppo_deploys_an_average_and_trains_unchanged(tmp_path, monkeypatch):
+    """PPO with ``algorithm.actor_ema``: the actor that collects and trains is bit for bit the
+    one without the average, the average steps once per PPO update, and the checkpoint's
+    deployed policy is the average (a recipe setting it runs every algorithm of Figs 6-7)."""
+    from uwmarl.rl.checkpoint import CHECKPOINT, load_checkpoint
+    from uwmarl.rl.learner import PolicyAverage
+    from uwmarl.rl.suite import checkpoint_policy_under_test
+    from uwmarl.rl.train import train
 
-    with pytest.raises(ConfigError, match="algorithm.actor_ema=0.01 averages an off-policy"):
-        build_learner(AlgorithmConfig(name="ppo", n_agents=1, actor_ema=0.01), obs_dim=6,
-                      action_spec=Bounded(-1.0, 1.0, shape=(1, 2)), n_agents=1)
+    steps = []
+    real_step = PolicyAverage.step
+    monkeypatch.setattr(PolicyAverage, "step", lambda self: (steps.append(1), real_step(self)))
+    states = {}
+    for ema in (None, 0.05):
+        extra = () if ema is None else (f"algorithm.actor_ema={ema}",)
+        cfg = compose("algorithm=ppo", "train.epochs=1", "train.eval_every=0", *extra)
+        out = tmp_path / str(ema)
+        train(**train_kwargs(cfg, out))
+        states[ema] = load_checkpoint(out / CHECKPOINT)["learner"]
+    plain, averaged = states[None], states[0.05]
+    assert plain["loss"].keys() == averaged["loss"].keys()
+    assert all(torch.equal(plain["loss"][k], averaged["loss"][k]) for k in plain["loss"])
+    assert "policy" not in plain and len(steps) == averaged["counters"]["updates"] > 0
+    deployed = checkpoint_policy_under_test(tmp_path / "0.05" / CHECKPOINT)
+    learned = checkpoint_policy_under_test(tmp_path / "0.05" / CHECKPOINT, actor="learned")
+    assert learned.label == "ppo (learned)" and deployed.label == "ppo"
+    from uwmarl.envs import AUVTrackingEnv
+
+    env_cfg = train_kwargs(cfg, tmp_path / "x")["env_cfg"]
+    nets = [p.make(AUVTrackingEnv(env_cfg, num_envs=1, seed=0)) for p in (deployed, learned)]
+    saved = averaged["policy"]
+    assert all(torch.equal(dict(nets[0].state_dict())[k], v) for k, v in saved.items())
+    assert any(not torch.equal(a, b) for a, b in zip(_weights(nets[0]), _weights(nets[1])))

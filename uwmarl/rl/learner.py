@@ -115,6 +115,31 @@ def check_finite(losses: dict[str, torch.Tensor], where: str) -> None:
             raise TrainingDiverged(f"non-finite {name} ({float(value)}) {where}")
 
 
+class PolicyAverage:
+    """``algorithm.actor_ema``: a Polyak average of an actor's weights, ``w_avg <- w_avg +
+    rate (w - w_avg)`` after each of the actor's updates (:meth:`step`); ``module`` is the
+    deployed policy, a gradient-free copy of the actor, while the actor keeps collecting and
+    training. One concept for every learner that averages (the SAC family and PPO)."""
+
+    def __init__(self, actor: torch.nn.Module, rate: float) -> None:
+        self.rate = rate
+        self.module = copy.deepcopy(actor).requires_grad_(False)
+        self._pairs = (list(self.module.parameters()), list(actor.parameters()))
+
+    @torch.no_grad()
+    def step(self) -> None:
+        torch._foreach_lerp_(*self._pairs, self.rate)
+
+
+def deployed_policy(actor: torch.nn.Module, rate: float | None):
+    """(the deployed policy, its :class:`PolicyAverage` or ``None``): the actor itself unless
+    ``rate`` (``algorithm.actor_ema``) is set."""
+    if rate is None:
+        return actor, None
+    average = PolicyAverage(actor, rate)
+    return average.module, average
+
+
 class OffPolicyLearner:
     """SAC-family learner: actors, twin critics, targets, alpha, optimisers, replay buffer.
 
@@ -230,10 +255,7 @@ class OffPolicyLearner:
         self._compiled_once = False
         # the deployed policy: the learned actor, or a Polyak average of its weights
         self.actor_ema = actor_ema
-        self.policy = self.actor
-        if actor_ema is not None:
-            self.policy = copy.deepcopy(self.actor).requires_grad_(False)
-            self._ema_pairs = (list(self.policy.parameters()), list(self.actor.parameters()))
+        self.policy, self._average = deployed_policy(self.actor, actor_ema)
         self.buffer = TensorDictReplayBuffer(
             storage=LazyTensorStorage(buffer_size, device=device), batch_size=batch_size
         )
@@ -313,9 +335,8 @@ class OffPolicyLearner:
         for opt in self.optimisers.values():
             opt.step()
         self.target_updater.step()
-        if self.actor_ema is not None:
-            with torch.no_grad():
-                torch._foreach_lerp_(*self._ema_pairs, self.actor_ema)
+        if self._average is not None:
+            self._average.step()
         self.updates += 1
         names = {"loss_actor": "loss/actor", "loss_qvalue": "loss/qvalue",
                  "loss_alpha": "loss/alpha", "alpha": "loss/alpha_value", "entropy": "loss/entropy"}

@@ -6,7 +6,8 @@ the per-agent keys; the actor is the same TanhNormal actor as the SAC family
 GAE advantages once, then ``ppo_epochs`` passes of shuffled minibatches of ``batch_size``.
 Fields of ``AlgorithmConfig`` it reads: hidden, depth, lr, gamma, gae_lambda, clip_epsilon,
 ppo_epochs, batch_size, entropy_coef, critic_coef, grad_clip, reward_scale, share_actor_params,
-centralised_critic.
+centralised_critic, actor_ema (the deployed policy a weight average of the actor, which
+collects and trains unchanged).
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ from tensordict import TensorDictBase
 from torchrl.objectives import ClipPPOLoss, ValueEstimators
 
 from uwmarl.keys import ACTION, DONE, LOG_PROB, REWARD, TERMINATED, V_VALUE
-from uwmarl.rl.learner import check_finite, prepare_batch
+from uwmarl.rl.learner import check_finite, deployed_policy, prepare_batch
 from uwmarl.rl.nets import make_actor, make_value
 from uwmarl.rl.registry import register_algorithm
 from uwmarl.utils import ConfigError, matmul_precision
@@ -46,6 +47,7 @@ class PPOLearner:
         critic_coef: float,
         grad_clip: float | None,
         reward_scale: float,
+        actor_ema: float | None = None,
         matmul_precision: str = "highest",
         device: torch.device | str = "cpu",
     ) -> None:
@@ -58,7 +60,6 @@ class PPOLearner:
         action_spec = action_spec.to(device)  # its bounds parametrise the actor's distribution
         self.actor = make_actor(obs_dim=obs_dim, action_spec=action_spec, n_agents=n_agents,
                                 share_params=share_actor_params, hidden=hidden, depth=depth)
-        self.policy = self.actor  # the deployed policy is the learned one
         self.critic = make_value(obs_dim=obs_dim, n_agents=n_agents, centralised=centralised,
                                  share_params=False, hidden=hidden, depth=depth)
         self.loss = ClipPPOLoss(self.actor, self.critic, clip_epsilon=clip_epsilon,
@@ -70,6 +71,10 @@ class PPOLearner:
                            value_target=("agents", "value_target"))  # fmt: skip
         self.loss.make_value_estimator(ValueEstimators.GAE, gamma=gamma, lmbda=gae_lambda)
         self.loss.to(device)
+        # the deployed policy: the learned actor (which collects), or a Polyak average of it
+        # (after the actor is on ``device``: the average is a copy)
+        self.actor_ema = actor_ema
+        self.policy, self._average = deployed_policy(self.actor, actor_ema)
         self.optimisers = {"ppo": torch.optim.Adam(self.loss.parameters(), lr=lr)}
         self.ppo_epochs = ppo_epochs
         self.batch_size = batch_size
@@ -114,6 +119,8 @@ class PPOLearner:
                 if self.grad_clip is not None:
                     torch.nn.utils.clip_grad_norm_(self.loss.parameters(), self.grad_clip)
                 opt.step()
+                if self._average is not None:
+                    self._average.step()
                 self.updates += 1
                 count += 1
                 for k, v in out.items():
@@ -121,13 +128,18 @@ class PPOLearner:
         return {k: v / count for k, v in logs.items()}
 
     def state_dict(self) -> dict:
-        return {"loss": self.loss.state_dict(),
-                "optimisers": {k: o.state_dict() for k, o in self.optimisers.items()},
-                "counters": {"frames": self.frames, "updates": self.updates}}  # fmt: skip
+        state = {"loss": self.loss.state_dict(),
+                 "optimisers": {k: o.state_dict() for k, o in self.optimisers.items()},
+                 "counters": {"frames": self.frames, "updates": self.updates}}  # fmt: skip
+        if self._average is not None:
+            state["policy"] = self.policy.state_dict()
+        return state
 
     def load_policy_state(self, state: dict) -> None:
         """The networks of a ``state_dict`` (no optimisers): what evaluation needs."""
         self.loss.load_state_dict(state["loss"])
+        if self._average is not None:
+            self.policy.load_state_dict(state["policy"])
 
     def load_state_dict(self, state: dict) -> None:
         self.load_policy_state(state)
@@ -139,9 +151,6 @@ class PPOLearner:
 
 @register_algorithm("ppo", single_agent=True, off_policy=False, doc="clipped PPO with GAE, one AUV")
 def build_ppo(params, *, obs_dim: int, action_spec, n_agents: int, device="cpu") -> PPOLearner:
-    if params.actor_ema is not None:
-        raise ConfigError(f"algorithm.actor_ema={params.actor_ema} averages an off-policy "
-                          "actor (masac, isac, sac), not ppo's")  # fmt: skip
     if params.compile:
         raise ConfigError("algorithm.compile=true compiles the SAC family's update (masac, isac, "
                           "sac), not ppo's")  # fmt: skip
@@ -153,5 +162,5 @@ def build_ppo(params, *, obs_dim: int, action_spec, n_agents: int, device="cpu")
         ppo_epochs=params.ppo_epochs, batch_size=params.batch_size,
         entropy_coef=params.entropy_coef, critic_coef=params.critic_coef,
         grad_clip=params.grad_clip, reward_scale=params.reward_scale,
-        matmul_precision=params.matmul_precision,
+        actor_ema=params.actor_ema, matmul_precision=params.matmul_precision,
     )  # fmt: skip
