@@ -106,8 +106,8 @@ class AlgorithmConfig:
     """Also keep a Polyak average of the actor's weights, ``w_avg <- (1 - r) w_avg + r w``
     after every update (PPO: every minibatch step) at this rate r (1e-3: an average over ~1000
     updates, two epochs of the SAC recipes): the deployed policy (in-training evaluation and
-    selection, ``uwmarl-eval``, the suite, the pipeline), while the learned actor keeps collecting and training. ``null``: the
-    learned actor is deployed."""
+    selection, ``uwmarl-eval``, the suite, the pipeline), while the learned actor keeps
+    collecting and training. ``null``: the learned actor is deployed."""
     # --- on-policy (PPO) only
     clip_epsilon: float = 0.2
     """PPO ratio clip."""
