@@ -64,3 +64,20 @@ def test_every_recipe_builds_every_algorithms_learner(recipe, algorithm):
     obs_dim, spec = spec_sizes(env)
     learner = build_learner(algo, obs_dim=obs_dim, action_spec=spec, n_agents=n)
     assert learner.n_agents == n == (1 if algorithm in ("sac", "ppo") else env_cfg.n_agents)
+
+
+@pytest.mark.parametrize("root", ["uwmarl_train", "uwmarl_pipeline"])
+def test_the_quick_profile_shrinks_a_recipes_budgets(root):
+    """The profile comes after the recipe: ``profile=quick`` shrinks what a recipe sets (the
+    headline recipe's 150 epochs, its networks and envs), so a smoke run stays one."""
+    import importlib
+
+    importlib.import_module("uwmarl.cli.pipeline")  # registers the pipeline schema
+    quick_only = compose(config="config", profile="quick")
+    full = compose("recipe=scratch_v7", config=root, profile="default")
+    quick = compose("recipe=scratch_v7", config=root, profile="quick")
+    assert (full.train.epochs, full.algorithm.hidden, full.train.num_envs) == (150, 128, 8)
+    for key in ("epochs", "num_envs", "steps_per_epoch"):
+        assert quick.train[key] == quick_only.train[key], key
+    assert quick.algorithm.hidden == quick_only.algorithm.hidden
+    assert quick.algorithm.actor_ema == 1e-4  # what the profile does not budget stays the recipe's
