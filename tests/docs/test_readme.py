@@ -42,7 +42,7 @@ TABLE = [
     (r"make test-slow", SKIP, "the long tests (about an hour)"),
     (r"make bench", SKIP, "installs the bench extra (downloads vmas), then minutes of benchmarks"),
     (r"make lint", SKIP, "ruff over the tree; the Makefile target is checked to exist"),
-    (r"make run.*", COMPOSE, "~45-60 min: ARGS composed for uwmarl-pipeline (quick run: "
+    (r"make run.*", COMPOSE, "~1.5 h: ARGS composed for uwmarl-pipeline (quick run: "
                              "tests/cli/test_pipeline_cli.py)"),
     (r"make figures.*", COMPOSE, "its variables checked (run: tests/cli/test_figures_cli.py)"),
     (r"tensorboard .*", SKIP, "starts a web server"),
