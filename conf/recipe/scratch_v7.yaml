@@ -3,8 +3,8 @@
 # recipe=scratch_v5"): recipe=scratch_v5 (not the untaken scratch_v6) deploying a weight average
 # of the actor over about ten epochs, trained 150 epochs, the last checkpoint deployed. The
 # learned actor trains bit for bit as with recipe=scratch_v5; only what is deployed differs.
-# Direct actions, no scripted tracker anywhere. The average is an off-policy actor's: with
-# algorithm=ppo pass algorithm.actor_ema=null. Each line is a difference from recipe=scratch_v5:
+# Direct actions, no scripted tracker anywhere; every algorithm runs it (PPO averages its actor
+# after each minibatch update). Each line is a difference from recipe=scratch_v5:
 defaults:
   - scratch_v5
   - _self_

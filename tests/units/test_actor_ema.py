@@ -109,6 +109,7 @@ def test_ppo_deploys_an_average_and_trains_unchanged(tmp_path, monkeypatch):
     """PPO with ``algorithm.actor_ema``: the actor that collects and trains is bit for bit the
     one without the average, the average steps once per PPO update, and the checkpoint's
     deployed policy is the average (a recipe setting it runs every algorithm of Figs 6-7)."""
+    from uwmarl.envs import AUVTrackingEnv
     from uwmarl.rl.checkpoint import CHECKPOINT, load_checkpoint
     from uwmarl.rl.learner import PolicyAverage
     from uwmarl.rl.suite import checkpoint_policy_under_test
@@ -131,8 +132,6 @@ def test_ppo_deploys_an_average_and_trains_unchanged(tmp_path, monkeypatch):
     deployed = checkpoint_policy_under_test(tmp_path / "0.05" / CHECKPOINT)
     learned = checkpoint_policy_under_test(tmp_path / "0.05" / CHECKPOINT, actor="learned")
     assert learned.label == "ppo (learned)" and deployed.label == "ppo"
-    from uwmarl.envs import AUVTrackingEnv
-
     env_cfg = train_kwargs(cfg, tmp_path / "x")["env_cfg"]
     nets = [p.make(AUVTrackingEnv(env_cfg, num_envs=1, seed=0)) for p in (deployed, learned)]
     saved = averaged["policy"]

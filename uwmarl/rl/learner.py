@@ -254,7 +254,6 @@ class OffPolicyLearner:
         self._forward = torch.compile(self._prepared_losses, dynamic=False) if compile else None
         self._compiled_once = False
         # the deployed policy: the learned actor, or a Polyak average of its weights
-        self.actor_ema = actor_ema
         self.policy, self._average = deployed_policy(self.actor, actor_ema)
         self.buffer = TensorDictReplayBuffer(
             storage=LazyTensorStorage(buffer_size, device=device), batch_size=batch_size
@@ -374,7 +373,7 @@ class OffPolicyLearner:
             "buffer": buffer_state(self.buffer),
             "counters": {"frames": self.frames, "updates": self.updates, "credit": self._credit},
         }
-        if self.actor_ema is not None:
+        if self._average is not None:
             state["policy"] = self.policy.state_dict()
         return state
 
@@ -382,7 +381,7 @@ class OffPolicyLearner:
         """The deployed policy's weights from a ``state_dict`` (the networks, without the
         optimisers and the replay buffer): what evaluation needs of a checkpoint."""
         self.loss.load_state_dict(state["loss"])
-        if self.actor_ema is not None:
+        if self._average is not None:
             self.policy.load_state_dict(state["policy"])
 
     def load_state_dict(self, state: dict) -> None:

@@ -73,7 +73,6 @@ class PPOLearner:
         self.loss.to(device)
         # the deployed policy: the learned actor (which collects), or a Polyak average of it
         # (after the actor is on ``device``: the average is a copy)
-        self.actor_ema = actor_ema
         self.policy, self._average = deployed_policy(self.actor, actor_ema)
         self.optimisers = {"ppo": torch.optim.Adam(self.loss.parameters(), lr=lr)}
         self.ppo_epochs = ppo_epochs
