@@ -81,6 +81,7 @@ BUDGET = {
     "uwmarl-train": ("profile=quick",),
     "uwmarl-eval": ("profile=quick",),
     "uwmarl-select": ("profile=quick", "eval.seeds=1"),
+    "uwmarl-average": (),
     "uwmarl-train-figures": (),
     "uwmarl-pipeline": ("profile=quick", "eval.seeds=1"),
 }  # fmt: skip
@@ -88,17 +89,19 @@ SUITE_BUDGET = ("suite.episodes=2", "suite.horizon=20", "suite.n_layouts=1")
 
 # Each console script: its Hydra root config and the job name its run folders are named after.
 CONFIG = {"uwmarl-train": "uwmarl_train", "uwmarl-eval": "uwmarl_eval",
-          "uwmarl-select": "uwmarl_select",
+          "uwmarl-select": "uwmarl_select", "uwmarl-average": "uwmarl_average",
           "uwmarl-pipeline": "uwmarl_pipeline", "uwmarl-train-figures": "uwmarl_train_figures",
           "uwmarl-localize": "uwmarl_localize",
           "uwmarl-localize-figures": "uwmarl_localize_figures"}
 JOB = {"uwmarl-field": "field", "uwmarl-localize": "localize",
        "uwmarl-localize-figures": "localize", "uwmarl-train": "train", "uwmarl-eval": "eval",
-       "uwmarl-select": "select", "uwmarl-train-figures": "train_figures",
+       "uwmarl-select": "select", "uwmarl-average": "average",
+       "uwmarl-train-figures": "train_figures",
        "uwmarl-pipeline": "pipeline"}  # fmt: skip
 # What a run folder of each job holds that another command may read, besides the folder itself.
 ARTEFACTS = {"train": ("checkpoint.pt", "best.pt", "snapshots/epoch_*.pt"),
              "localize": ("checkpoints/best.pt", "checkpoints/last.pt"), "select": ("best.pt",),
+             "average": ("averaged.pt",),
              "pipeline": ("policy/checkpoint.pt", "localizer/checkpoints/best.pt")}  # fmt: skip
 READ_KEYS = ("checkpoint", "checkpoints", "resume", "runs", "run", "suites", "reference",
              "localizer.checkpoint",
