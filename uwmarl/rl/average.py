@@ -21,7 +21,7 @@ from pathlib import Path
 
 import torch
 
-from uwmarl.rl.checkpoint import load_checkpoint
+from uwmarl.rl.checkpoint import TRAINING_ONLY, load_checkpoint
 from uwmarl.rl.reselect import snapshot_files
 from uwmarl.utils import ConfigError
 
@@ -59,7 +59,7 @@ def average_states(states: list[dict], paths: list) -> dict:
             if s[key] != first[key]:
                 raise ConfigError(f"{p}: trained with other {key} settings than {paths[0]}: "
                                   f"average the snapshots of one run")  # fmt: skip
-    learner = {k: v for k, v in first["learner"].items() if k not in ("optimisers", "buffer")}
+    learner = {k: v for k, v in first["learner"].items() if k not in TRAINING_ONLY}
     names = [{k: v for k, v in s["learner"].items() if k in learner} for s in states]
     averaged = _mean(names, "learner", [str(p) for p in paths])
     return {**states[-1], "learner": averaged, "snapshot": True,
