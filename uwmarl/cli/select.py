@@ -33,8 +33,6 @@ from uwmarl.utils.device import resolve_device
 def task(cfg: DictConfig) -> None:
     if not cfg.get("run"):
         raise ConfigError("run= is required: the PATH of a training run folder with snapshots/")
-    if int(cfg.first_epoch) < 1:
-        raise ConfigError(f"first_epoch={cfg.first_epoch} must be >= 1")
     device = resolve_device(cfg.device)
     torch.set_num_threads(int(cfg.train.threads))
     validation = make_validation(str(cfg.validation), to_object(cfg.eval), to_object(cfg.suite),

@@ -24,6 +24,7 @@ import torch
 from uwmarl.rl.checkpoint import TRAINING_ONLY, load_checkpoint
 from uwmarl.rl.reselect import snapshot_files
 from uwmarl.utils import ConfigError
+from uwmarl.utils.io import atomic_torch_save, atomic_write_json
 
 #: the averaged snapshot in the command's run folder
 AVERAGED = "averaged.pt"
@@ -59,29 +60,12 @@ def average_states(states: list[dict], paths: list) -> dict:
             if s[key] != first[key]:
                 raise ConfigError(f"{p}: trained with other {key} settings than {paths[0]}: "
                                   f"average the snapshots of one run")  # fmt: skip
-    learner = {k: v for k, v in first["learner"].items() if k not in TRAINING_ONLY}
-    names = [{k: v for k, v in s["learner"].items() if k in learner} for s in states]
-    averaged = _mean(names, "learner", [str(p) for p in paths])
+    # the policy parts of each learner state; _mean checks that they hold the same entries
+    parts = [{k: v for k, v in s["learner"].items() if k not in TRAINING_ONLY} for s in states]
+    averaged = _mean(parts, "learner", [str(p) for p in paths])
     return {**states[-1], "learner": averaged, "snapshot": True,
             "averaged": {"epochs": [int(s["epoch"]) for s in states],
                          "files": [str(p) for p in paths]}}  # fmt: skip
-
-
-def run_snapshots(run: str | Path, first_epoch: int = 1, last_epoch: int | None = None
-                  ) -> list[Path]:
-    """The run's snapshots from ``first_epoch`` to ``last_epoch`` (all later ones if None), by
-    epoch; ConfigError naming the folder when there are none."""
-    if first_epoch < 1:
-        raise ConfigError(f"first_epoch={first_epoch} must be >= 1")
-    if last_epoch is not None and last_epoch < first_epoch:
-        raise ConfigError(f"last_epoch={last_epoch} is before first_epoch={first_epoch}")
-    files = snapshot_files(run, first_epoch)
-    if last_epoch is not None:
-        files = [f for f in files if int(f.stem.split("_")[1]) <= last_epoch]
-        if not files:
-            raise ConfigError(f"run={run} holds no policy snapshot from epoch {first_epoch} to "
-                              f"{last_epoch}")
-    return files
 
 
 def average_run(run: str | Path, out: str | Path, *, first_epoch: int = 1,
@@ -89,9 +73,7 @@ def average_run(run: str | Path, out: str | Path, *, first_epoch: int = 1,
     """Average the run's snapshots from ``first_epoch`` to ``last_epoch`` into
     ``<out>/averaged.pt``; returns the metrics (``snapshots``, ``first_epoch``, ``last_epoch``).
     Nothing in ``run`` is changed."""
-    from uwmarl.utils.io import atomic_torch_save, atomic_write_json
-
-    files = run_snapshots(run, first_epoch, last_epoch)
+    files = snapshot_files(run, first_epoch, last_epoch)
     state = average_states([load_checkpoint(f, device="cpu") for f in files], files)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
