@@ -1,5 +1,7 @@
 """Shared pytest setup: a small thread count on the 2-core CI machine, and the shared fixtures."""
 
+import os
+
 import pytest
 import torch
 
@@ -14,7 +16,8 @@ TRACKING_SITE = (-25.0, 25.0, -25.0, 25.0)
 TRACKING_PHYSICS = dict(freq_hz=5.0, depth_m=(0.0, 20.0), conductivity_s_per_m=(1e-8, 3.33, 1.0),
                         source_depth_m=5.0, moment_am=1.0, heading_rad=0.0)
 
-torch.set_num_threads(2)
+#: one torch thread per pytest-xdist worker (``make test`` runs one worker per core), two otherwise
+torch.set_num_threads(1 if os.environ.get("PYTEST_XDIST_WORKER") else 2)
 
 
 @pytest.fixture

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import shutil
 from collections import OrderedDict
+from types import SimpleNamespace
 
 import pytest
 import torch
@@ -149,3 +150,60 @@ def test_average_errors_are_one_line(tmp_path, monkeypatch, capsys, tmp_path_fac
         code, _, err = run_main(monkeypatch, capsys, main, *args,
                                 f"hydra.run.dir={tmp_path / 'out'}")  # fmt: skip
         assert code == 2 and msg in err and len(err.strip().splitlines()) == 1, (args, err)
+
+
+def test_a_run_with_average_from_deploys_the_average_uwmarl_average_makes(tmp_path, monkeypatch,
+                                                                        capsys):
+    """``train.average_from=k``: the run ends by writing ``averaged.pt``, tensor for tensor the
+    file ``uwmarl-average run=<run> first_epoch=k`` writes; ``metrics.json`` names it as the
+    deployed policy; the pipeline's policy stage returns it, and a resumed run averages again."""
+    import json
+
+    from uwmarl.cli.average import main as average_main
+    from uwmarl.cli.train import main as train_main
+    from uwmarl.fusion.pipeline import train_policy
+
+    run, ref = tmp_path / "run", tmp_path / "ref"
+    args = ("profile=quick", "env=train", "train.epochs=3", "train.snapshot_every=1",
+            "train.figure_every=0", "train.average_from=2")  # fmt: skip
+    code, out, err = run_main(monkeypatch, capsys, train_main, *args, f"hydra.run.dir={run}")
+    assert code == 0, err
+    assert f"deployed policy {run / AVERAGED}" in out
+    assert json.loads((run / "metrics.json").read_text())["deployed"] == AVERAGED
+    assert run_main(monkeypatch, capsys, average_main, f"run={run}", "first_epoch=2",
+                    f"hydra.run.dir={ref}")[0] == 0  # fmt: skip
+    got, want = load_checkpoint(run / AVERAGED), load_checkpoint(ref / AVERAGED)
+    assert got["averaged"]["epochs"] == want["averaged"]["epochs"] == [2, 3]
+    for part, entries in want["learner"].items():
+        if part == "counters":
+            assert got["learner"][part] == entries
+            continue
+        assert entries.keys() == got["learner"][part].keys()
+        for k, v in entries.items():
+            assert torch.equal(got["learner"][part][k], v), (part, k)
+    # the pipeline's policy stage, continuing the run one epoch more, deploys the new average
+    cfg = compose(*args[1:], "train.epochs=4")
+    pipe = SimpleNamespace(policy_checkpoint=None, policy_resume=str(run / "checkpoint.pt"))
+    path = train_policy(pipe, to_object(cfg.algorithm), to_object(cfg.env), to_object(cfg.train),
+                        to_object(cfg.eval), seed=0, out=run)  # fmt: skip
+    assert path == str(run / AVERAGED)
+    assert load_checkpoint(run / AVERAGED)["averaged"]["epochs"] == [2, 3, 4]
+
+
+@pytest.mark.parametrize(("extra", "msg"), [
+    (("train.snapshot_every=0",), "train.average_from=2 averages the run's snapshots: set "
+                                  "train.snapshot_every=k"),
+    (("train.select=track",), "train.average_from=2 and train.select=track both choose"),
+    (("train.average_from=4",), "train.average_from=4 must be between 1 and train.epochs=3"),
+    (("train.snapshot_every=2", "train.average_from=3"),
+     "train.average_from=3: no snapshot from there to epoch 3 (train.snapshot_every=2)"),
+    (("train.average_from=0",), "train.average_from"),
+])  # fmt: skip
+def test_average_from_errors_are_one_line(extra, msg, tmp_path, monkeypatch, capsys):
+    from uwmarl.cli.train import main as train_main
+
+    code, _, err = run_main(monkeypatch, capsys, train_main, "profile=quick", "env=train",
+                            "train.epochs=3", "train.snapshot_every=1", "train.average_from=2",
+                            *extra, f"hydra.run.dir={tmp_path / 'run'}")  # fmt: skip
+    assert code == 2 and msg in err and len(err.strip().splitlines()) == 1, err
+    assert not (tmp_path / "run" / "checkpoint.pt").exists()

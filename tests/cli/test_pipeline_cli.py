@@ -161,6 +161,6 @@ def test_policy_resume_continues_the_policy_run(tmp_path, monkeypatch):
     monkeypatch.setattr(train_mod, "train_run", lambda *a, **kw: seen.append(kw["resume"]))
     for resume in (None, str(tmp_path / "policy" / "checkpoint.pt")):
         pipe = PipelineConfig(policy_resume=resume)
-        train_policy(pipe, None, None, SimpleNamespace(select=None), None, seed=0,
-                     out=tmp_path / "p")  # fmt: skip
+        train_policy(pipe, None, None, SimpleNamespace(select=None, average_from=None), None,
+                     seed=0, out=tmp_path / "p")  # fmt: skip
     assert seen == [None, str(tmp_path / "policy" / "checkpoint.pt")]

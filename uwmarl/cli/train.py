@@ -7,8 +7,10 @@
     uwmarl-train device=cuda                           # envs, collector, learner on the GPU
 
 The run folder gets ``run.json`` (algorithm, seed, flat hyper-parameters), ``checkpoint.pt``
-(+ ``.sha256``), ``history.json``, ``metrics.json`` (the last epoch's row) and ``tb/``
-(TensorBoard: ``train/``, ``eval/``, ``loss/``, ``time/``, hparams).
+(+ ``.sha256``), ``history.json``, ``metrics.json`` (the last epoch's row and ``deployed``: the
+file that is the run's policy) and ``tb/`` (TensorBoard: ``train/``, ``eval/``, ``loss/``,
+``time/``, hparams); ``snapshots/`` with ``train.snapshot_every``, ``best.pt`` with
+``train.select``, ``averaged.pt`` with ``train.average_from``.
 """
 
 from __future__ import annotations
@@ -29,7 +31,8 @@ def task(cfg: DictConfig) -> None:
                     device=device)  # fmt: skip
     print(f"{algo.name}: {row['epoch']} epochs, {row['frames']} frames, {row['updates']} updates; "
           f"train team reward {row.get('train/team_reward', float('nan')):.4g}, "
-          f"eval track ratio {row.get('eval/track_ratio', float('nan')):.3f}")  # fmt: skip
+          f"eval track ratio {row.get('eval/track_ratio', float('nan')):.3f}; "
+          f"deployed policy {run_dir() / row['deployed']}")  # fmt: skip
 
 
 main = cli(task, config_name="uwmarl_train")

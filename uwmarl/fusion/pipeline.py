@@ -82,17 +82,17 @@ def train_localizer(pipe, loc, data, physics, *, seed: int, out: Path,
 def train_policy(pipe, algorithm, env, train, evaluation, *, seed: int, out: Path,
                  device="cpu") -> str:
     """Train the stage-2 policy into ``out`` on ``device`` (or reuse ``pipe.policy_checkpoint``,
-    or continue ``pipe.policy_resume``); the checkpoint path: the selected ``best.pt`` when
-    ``train.select`` is set, else the last one. The run folder is the one ``uwmarl-train``
-    writes."""
+    or continue ``pipe.policy_resume``); the deployed policy's path
+    (:func:`~uwmarl.rl.train.deployed_file`: the averaged snapshots with ``train.average_from``,
+    the selected ``best.pt`` with ``train.select``, else the last checkpoint). The run folder is
+    the one ``uwmarl-train`` writes."""
     if pipe.policy_checkpoint:
         return str(pipe.policy_checkpoint)
-    from uwmarl.rl.checkpoint import CHECKPOINT
-    from uwmarl.rl.train import BEST, train_run
+    from uwmarl.rl.train import deployed_file, train_run
 
     train_run(algorithm, env, train, evaluation, seed=seed, out_dir=out, device=device,
               resume=pipe.policy_resume or None)  # fmt: skip
-    return str(out / (BEST if train.select else CHECKPOINT))
+    return str(out / deployed_file(train))
 
 
 def check_sites(base: EnvConfig, data) -> EnvConfig:

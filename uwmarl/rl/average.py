@@ -11,7 +11,8 @@ the history and the configs are the last snapshot's. The result is a policy snap
 naming its epochs and files.
 
 Nothing is trained again and no evaluation episode decides anything: the epochs averaged are the
-user's choice (``first_epoch``, ``last_epoch``).
+user's choice (``first_epoch``, ``last_epoch``). A run with ``train.average_from=k`` writes the
+same average of its snapshots from epoch k on as ``averaged.pt`` at its end and deploys it.
 """
 
 from __future__ import annotations
@@ -21,8 +22,7 @@ from pathlib import Path
 
 import torch
 
-from uwmarl.rl.checkpoint import TRAINING_ONLY, load_checkpoint
-from uwmarl.rl.reselect import snapshot_files
+from uwmarl.rl.checkpoint import TRAINING_ONLY, load_checkpoint, snapshot_files
 from uwmarl.utils import ConfigError
 from uwmarl.utils.io import atomic_torch_save, atomic_write_json
 
@@ -68,17 +68,25 @@ def average_states(states: list[dict], paths: list) -> dict:
                          "files": [str(p) for p in paths]}}  # fmt: skip
 
 
+def average_window(run: str | Path, first_epoch: int = 1,
+                   last_epoch: int | None = None) -> dict:
+    """The averaged snapshot (:func:`average_states`) of the run's snapshots from ``first_epoch``
+    to ``last_epoch`` (every later one if None): what ``uwmarl-average`` writes and what a run
+    with ``train.average_from`` deploys."""
+    files = snapshot_files(run, first_epoch, last_epoch)
+    return average_states([load_checkpoint(f, device="cpu") for f in files], files)
+
+
 def average_run(run: str | Path, out: str | Path, *, first_epoch: int = 1,
                 last_epoch: int | None = None) -> dict:
     """Average the run's snapshots from ``first_epoch`` to ``last_epoch`` into
     ``<out>/averaged.pt``; returns the metrics (``snapshots``, ``first_epoch``, ``last_epoch``).
     Nothing in ``run`` is changed."""
-    files = snapshot_files(run, first_epoch, last_epoch)
-    state = average_states([load_checkpoint(f, device="cpu") for f in files], files)
+    state = average_window(run, first_epoch, last_epoch)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     atomic_torch_save(state, out / AVERAGED)
     epochs = state["averaged"]["epochs"]
-    metrics = {"snapshots": len(files), "first_epoch": epochs[0], "last_epoch": epochs[-1]}
+    metrics = {"snapshots": len(epochs), "first_epoch": epochs[0], "last_epoch": epochs[-1]}
     atomic_write_json(out / "metrics.json", metrics)
     return metrics

@@ -10,6 +10,7 @@ the env the policy was trained in.
 from __future__ import annotations
 
 import dataclasses
+import re
 from pathlib import Path
 
 import torch
@@ -54,6 +55,29 @@ TRAINING_ONLY = ("optimisers", "buffer")
 def snapshot_path(out_dir: str | Path, epoch: int) -> Path:
     """Where the policy snapshot of ``epoch`` goes in a run folder."""
     return Path(out_dir) / SNAPSHOTS / f"epoch_{epoch:04d}.pt"
+
+
+def snapshot_files(run: str | Path, first_epoch: int = 1,
+                   last_epoch: int | None = None) -> list[Path]:
+    """The run's ``snapshots/epoch_<k>.pt`` from epoch ``first_epoch`` to ``last_epoch`` (every
+    later one if None), by epoch; ConfigError naming the key or the folder for a bad window or
+    when there are none."""
+    if first_epoch < 1:
+        raise ConfigError(f"first_epoch={first_epoch} must be >= 1")
+    if last_epoch is not None and last_epoch < first_epoch:
+        raise ConfigError(f"last_epoch={last_epoch} is before first_epoch={first_epoch}")
+    run = Path(run)
+    if not run.is_dir():
+        raise ConfigError(f"run={run}: no such run folder")
+    last = float("inf") if last_epoch is None else last_epoch
+    epochs = {f: re.fullmatch(r"epoch_(\d+)", f.stem) for f in (run / SNAPSHOTS).glob("*.pt")}
+    files = sorted((f for f, m in epochs.items() if m and first_epoch <= int(m[1]) <= last),
+                   key=lambda f: int(epochs[f][1]))  # fmt: skip
+    if not files:
+        window = "on" if last_epoch is None else f"to {last_epoch}"
+        raise ConfigError(f"run={run} holds no policy snapshot from epoch {first_epoch} {window} "
+                          f"({run / SNAPSHOTS}/epoch_*.pt: train with train.snapshot_every=k)")
+    return files
 
 
 def policy_snapshot(state: dict) -> dict:

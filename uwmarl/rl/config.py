@@ -168,6 +168,11 @@ class TrainConfig:
     networks without optimisers or replay buffer (under 1 MB at the recipes' sizes against
     ~33 MB for ``checkpoint.pt`` with its buffer), for evaluating one run at several budgets
     (``uwmarl-eval checkpoint=...``); a snapshot does not resume."""
+    average_from: int | None = None
+    """Deploy a weight average: at the end of training, the uniform average of the run's
+    snapshots from this epoch to the last (``snapshot_every`` sets which exist) is written as
+    ``averaged.pt``, the policy the pipeline evaluates (the same average as ``uwmarl-average
+    run=<run> first_epoch=k``); ``null``: deploy ``checkpoint.pt`` (or ``best.pt``)."""
     threads: int = 1
     """torch threads (intra-op); 1 is fastest on a small, shared CPU."""
     progress: bool = True
@@ -176,7 +181,7 @@ class TrainConfig:
     RANGES: ClassVar[dict[str, str]] = {
         "epochs": "[1,)", "num_envs": "[1,)", "steps_per_epoch": "[1,)", "steps_per_batch": "[1,)",
         "warmup_noise": "[0,)", "eval_every": "[0,)", "eval_seeds": "[1,)", "figure_every": "[0,)",
-        "snapshot_every": "[0,)", "threads": "[1,)"}  # fmt: skip
+        "snapshot_every": "[0,)", "average_from": "[1,)", "threads": "[1,)"}  # fmt: skip
 
 
 @dataclass

@@ -32,7 +32,6 @@ from __future__ import annotations
 
 import json
 import math
-import re
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -42,7 +41,7 @@ from omegaconf import OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
 from uwmarl.envs.config import EnvConfig
-from uwmarl.rl.checkpoint import SNAPSHOTS, load_checkpoint
+from uwmarl.rl.checkpoint import load_checkpoint, snapshot_files
 from uwmarl.rl.config import EvalConfig, SuiteConfig
 from uwmarl.rl.evaluate import seeded_episode_rows
 from uwmarl.rl.metrics import summarise
@@ -54,29 +53,6 @@ from uwmarl.utils.io import atomic_torch_save, atomic_write_json, atomic_write_t
 #: columns of ``selection.md``: (metric key, header, format)
 COLUMNS = (("track_ratio", "track ratio (any)", ".3f"), ("track_ratio_all", "(all)", ".3f"),
            ("collisions", "contacts / ep.", ".3f"), ("exits", "site exits / ep.", ".3f"))
-
-
-def snapshot_files(run: str | Path, first_epoch: int = 1,
-                   last_epoch: int | None = None) -> list[Path]:
-    """The run's ``snapshots/epoch_<k>.pt`` from epoch ``first_epoch`` to ``last_epoch`` (every
-    later one if None), by epoch; ConfigError naming the key or the folder for a bad window or
-    when there are none."""
-    if first_epoch < 1:
-        raise ConfigError(f"first_epoch={first_epoch} must be >= 1")
-    if last_epoch is not None and last_epoch < first_epoch:
-        raise ConfigError(f"last_epoch={last_epoch} is before first_epoch={first_epoch}")
-    run = Path(run)
-    if not run.is_dir():
-        raise ConfigError(f"run={run}: no such run folder")
-    last = float("inf") if last_epoch is None else last_epoch
-    epochs = {f: re.fullmatch(r"epoch_(\d+)", f.stem) for f in (run / SNAPSHOTS).glob("*.pt")}
-    files = sorted((f for f, m in epochs.items() if m and first_epoch <= int(m[1]) <= last),
-                   key=lambda f: int(epochs[f][1]))  # fmt: skip
-    if not files:
-        window = "on" if last_epoch is None else f"to {last_epoch}"
-        raise ConfigError(f"run={run} holds no policy snapshot from epoch {first_epoch} {window} "
-                          f"({run / SNAPSHOTS}/epoch_*.pt: train with train.snapshot_every=k)")
-    return files
 
 
 def training_env_config(state: dict, path) -> EnvConfig:

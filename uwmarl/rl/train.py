@@ -26,6 +26,7 @@ import torch
 from torchrl.collectors import Collector
 
 from uwmarl.envs import AUVTrackingEnv
+from uwmarl.rl.average import AVERAGED, average_window
 from uwmarl.rl.checkpoint import (
     CHECKPOINT,
     check_resumable,
@@ -73,11 +74,40 @@ def check_schedule(*, epochs: int, steps_per_epoch: int, steps_per_batch: int) -
 
 
 def validate_train(train_cfg) -> None:
-    """The checks of a ``train`` node (a ``TrainConfig``) beyond its ranges: the schedule and the
-    selection rule (one-line ConfigErrors naming the key)."""
+    """The checks of a ``train`` node (a ``TrainConfig``) beyond its ranges: the schedule, the
+    selection rule and the deployed average (one-line ConfigErrors naming the key)."""
     check_schedule(epochs=train_cfg.epochs, steps_per_epoch=train_cfg.steps_per_epoch,
                    steps_per_batch=train_cfg.steps_per_batch)  # fmt: skip
     check_selection(train_cfg.select, train_cfg.eval_every)
+    check_average(train_cfg.average_from, epochs=train_cfg.epochs,
+                  snapshot_every=train_cfg.snapshot_every, select=train_cfg.select)
+
+
+def check_average(average_from: int | None, *, epochs: int, snapshot_every: int,
+                  select: str | None) -> None:
+    """ConfigError unless ``train.average_from`` is off or averages at least one snapshot of a
+    run of ``epochs`` epochs, and no selection rule also picks the deployed policy."""
+    if average_from is None:
+        return
+    key = f"train.average_from={average_from}"
+    if select is not None:
+        raise ConfigError(f"{key} and train.select={select} both choose the deployed policy: "
+                          "set one of them to null")  # fmt: skip
+    if not snapshot_every:
+        raise ConfigError(f"{key} averages the run's snapshots: set train.snapshot_every=k")
+    if not 1 <= average_from <= epochs:
+        raise ConfigError(f"{key} must be between 1 and train.epochs={epochs}")
+    if epochs // snapshot_every * snapshot_every < average_from:
+        raise ConfigError(f"{key}: no snapshot from there to epoch {epochs} "
+                          f"(train.snapshot_every={snapshot_every})")
+
+
+def deployed_file(train_cfg) -> str:
+    """The file of a training run that is its policy: ``averaged.pt`` with
+    ``train.average_from``, ``best.pt`` with ``train.select``, else ``checkpoint.pt``."""
+    if train_cfg.average_from is not None:
+        return AVERAGED
+    return BEST if train_cfg.select else CHECKPOINT
 
 
 def set_warmup(learner, env: AUVTrackingEnv, *, name: str, noise: float, algorithm: str,
@@ -226,6 +256,7 @@ def train(
     eval_seeds: int = 1,
     select: str | None = None,
     snapshot_every: int = 0,
+    average_from: int | None = None,
     out_dir: str | Path,
     resume: str | Path | None = None,
     logger=None,
@@ -248,11 +279,14 @@ def train(
     evaluation draws on the eval env's own generator only, so selection leaves training as it is.
 
     ``snapshot_every``: every k epochs the policy also goes to ``snapshots/epoch_<k>.pt``
-    (:func:`~uwmarl.rl.checkpoint.policy_snapshot`; 0 = never).
+    (:func:`~uwmarl.rl.checkpoint.policy_snapshot`; 0 = never). ``average_from``: at the end,
+    the uniform average of the snapshots from that epoch on goes to ``averaged.pt``
+    (:func:`~uwmarl.rl.average.average_window`).
     """
     out, ckpt = Path(out_dir), Path(out_dir) / CHECKPOINT
     check_schedule(epochs=epochs, steps_per_epoch=steps_per_epoch, steps_per_batch=steps_per_batch)
     check_selection(select, eval_every)
+    check_average(average_from, epochs=epochs, snapshot_every=snapshot_every, select=select)
     if eval_seeds < 1:
         raise ConfigError(f"train.eval_seeds={eval_seeds} must be >= 1")
     device = torch.device(device)
@@ -327,6 +361,8 @@ def train(
                             fps=f"{row['time/frames_per_s']:.0f}")  # fmt: skip
     if bar is not None:
         bar.close()
+    if average_from is not None:  # a resumed run's earlier snapshots are in the window too
+        atomic_torch_save(average_window(out, average_from, epochs), out / AVERAGED)
     return row
 
 
@@ -365,9 +401,14 @@ def train_run(algorithm, env_cfg, train_cfg, eval_cfg, *, seed: int, out_dir,
     logger.log_hparams(hp)
     atomic_write_json(out / "run.json", {"algorithm": algorithm.name, "seed": int(seed),
                                          "resume": resume, "hparams": hp})  # fmt: skip
-    row = train(algorithm=algorithm, env_cfg=env_cfg, seed=int(seed), out_dir=out, resume=resume,
-                logger=logger, device=device, **loop_arguments(train_cfg, eval_cfg))  # fmt: skip
-    metrics = {"algorithm": algorithm.name, "seed": int(seed), **row}
+    try:
+        row = train(algorithm=algorithm, env_cfg=env_cfg, seed=int(seed), out_dir=out,
+                    resume=resume, logger=logger, device=device,
+                    **loop_arguments(train_cfg, eval_cfg))  # fmt: skip
+    finally:  # the event files are complete when the run returns (or fails)
+        logger.experiment.close()
+    metrics = {"algorithm": algorithm.name, "seed": int(seed), "deployed": deployed_file(train_cfg),
+               **row}  # fmt: skip
     atomic_write_json(out / "metrics.json", metrics)
     return metrics
 
@@ -382,5 +423,5 @@ def loop_arguments(train_cfg, eval_cfg) -> dict:
         eval_horizon=eval_cfg.max_steps, figure_every=train_cfg.figure_every,
         warmup_policy=train_cfg.warmup_policy, warmup_noise=train_cfg.warmup_noise,
         eval_seeds=train_cfg.eval_seeds, select=train_cfg.select, progress=train_cfg.progress,
-        snapshot_every=train_cfg.snapshot_every,
+        snapshot_every=train_cfg.snapshot_every, average_from=train_cfg.average_from,
     )  # fmt: skip
