@@ -99,7 +99,7 @@ JOB = {"uwmarl-field": "field", "uwmarl-localize": "localize",
        "uwmarl-train-figures": "train_figures",
        "uwmarl-pipeline": "pipeline"}  # fmt: skip
 # What a run folder of each job holds that another command may read, besides the folder itself.
-ARTEFACTS = {"train": ("checkpoint.pt", "best.pt", "snapshots/epoch_*.pt"),
+ARTEFACTS = {"train": ("checkpoint.pt", "best.pt", "averaged.pt", "snapshots/epoch_*.pt"),
              "localize": ("checkpoints/best.pt", "checkpoints/last.pt"), "select": ("best.pt",),
              "average": ("averaged.pt",),
              "pipeline": ("policy/checkpoint.pt", "localizer/checkpoints/best.pt")}  # fmt: skip
