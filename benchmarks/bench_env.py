@@ -8,6 +8,7 @@ TorchRL's own per-step overhead is paid by both. Env-steps/s = B * T / wall time
     python benchmarks/bench_env.py                 # B in {1, 64, 1024, 4096}, 1 thread
     python benchmarks/bench_env.py --threads 2 --localizer
     python benchmarks/bench_env.py --batch 1024 4096 --merge --no-compile  # the reset short-cut
+    python benchmarks/bench_env.py --batch 1024 --where   # where a step's time goes
 
 Random actions crash AUVs into obstacles every few steps, so the default env resets constantly
 (partial resets through ``"_reset"``), while VMAS ``navigation`` never ends an episode; the
@@ -86,6 +87,44 @@ def make_vmas(b: int):
     )
 
 
+#: the env's own stages of a step, timed by ``--where`` (``_advance`` holds the first five)
+STAGES = ("_integrate", "_geometry", "_observe", "_respawn_captured", "_reward", "_advance",
+          "_reset")  # fmt: skip
+
+
+def where_time_goes(b: int, steps: int = 100) -> dict[str, float]:
+    """ms per step of a ``rollout(steps)`` of the default env at batch ``b``: the whole step, each
+    of :data:`STAGES` (wall time inside the method, nested calls included), and TorchRL's share
+    (random actions, ``step_mdp``, the reset merge, the rollout's stack: the rest)."""
+    from uwmarl.envs.env import AUVTrackingEnv
+
+    env = make_uwmarl(b)
+    env.rollout(3, break_when_any_done=False)  # warm-up
+    spent = dict.fromkeys(STAGES, 0.0)
+
+    def timed(name, fn):
+        def call(*a, **kw):
+            t0 = time.perf_counter()
+            try:
+                return fn(*a, **kw)
+            finally:
+                spent[name] += time.perf_counter() - t0
+
+        return call
+
+    originals = {name: getattr(AUVTrackingEnv, name) for name in STAGES}
+    try:
+        for name, fn in originals.items():
+            setattr(AUVTrackingEnv, name, timed(name, fn))
+        total = _time_once(env, steps)
+    finally:
+        for name, fn in originals.items():
+            setattr(AUVTrackingEnv, name, fn)
+    rest = total - spent["_advance"] - spent["_reset"]
+    out = {"step": total, **spent, "TorchRL (the rest)": rest}
+    return {k: v / steps * 1e3 for k, v in out.items()}
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--batch", type=int, nargs="+", default=[1, 64, 1024, 4096])
@@ -96,6 +135,8 @@ def main() -> None:
     p.add_argument("--no-compile", action="store_true", help="skip the env.compile=true column")
     p.add_argument("--merge", action="store_true",
                    help="also time the default env with TorchRL's generic reset merge")
+    p.add_argument("--where", action="store_true",
+                   help="only where a step of the default env spends its time (ms per step)")
     args = p.parse_args()
     torch.set_num_threads(args.threads)
     torch.manual_seed(0)
@@ -103,6 +144,13 @@ def main() -> None:
         f"# {platform.processor() or platform.machine()}, torch {torch.__version__}, "
         f"threads={torch.get_num_threads()}, CPU"
     )
+    if args.where:
+        for b in args.batch:
+            ms = where_time_goes(b)
+            print(f"| B = {b} | ms per step |\n|---|---|")
+            for name, v in ms.items():
+                print(f"| {name} | {v:.2f} |")
+        return
     cols = ["B", "uwmarl steps/s"]
     if not args.no_vmas:
         cols += ["VMAS navigation steps/s", "ratio", "uwmarl no-termination steps/s", "ratio"]
