@@ -121,8 +121,38 @@ def where_time_goes(b: int, steps: int = 100) -> dict[str, float]:
         for name, fn in originals.items():
             setattr(AUVTrackingEnv, name, fn)
     rest = total - spent["_advance"] - spent["_reset"]
-    out = {"step": total, **spent, "TorchRL (the rest)": rest}
+    out = {"step": total, **spent, "TorchRL (the rest)": rest,
+           "an env of the same specs that simulates nothing": _time_once(specs_only(env), steps)}
     return {k: v / steps * 1e3 for k, v in out.items()}
+
+
+def specs_only(ref):
+    """A TorchRL env with ``ref``'s specs that simulates nothing (each step and reset hands out
+    fresh zeros, nothing ends): what TorchRL's per-step work costs any env of this spec tree."""
+    from torchrl.envs import EnvBase
+
+    class SpecsOnly(EnvBase):
+        def __init__(self):
+            super().__init__(batch_size=ref.batch_size)
+            self.observation_spec = ref.observation_spec.clone()
+            self.action_spec = ref.action_spec.clone()
+            self.reward_spec = ref.reward_spec.clone()
+            self.done_spec = ref.done_spec.clone()
+            self._out = self.observation_spec.zero().update(self.full_done_spec.zero())
+            self._rew = self.full_reward_spec.zero()
+
+        def _reset(self, td=None, **kwargs):
+            return self._out.clone()
+
+        def _step(self, td):
+            return self._out.clone().update(self._rew.clone())
+
+        def _set_seed(self, seed):
+            return None
+
+    env = SpecsOnly()
+    env.rollout(3, break_when_any_done=False)  # warm-up
+    return env
 
 
 def main() -> None:
