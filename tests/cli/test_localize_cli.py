@@ -1,34 +1,44 @@
 """``uwmarl-localize``: eval on a tiny checkpoint, figures, and one-line errors for bad input."""
 
 import json
-import os
-import subprocess
-import sys
-from pathlib import Path
+from dataclasses import dataclass
 
 import pytest
 
+from tests.helpers import run_main
 from uwmarl.localization.config import LocalizerConfig
 from uwmarl.localization.experiment import EvalOptions, train_run
 from uwmarl.localization.models import model_kwargs
 
-ROOT = Path(__file__).resolve().parents[2]
 TINY = [
     "data.site_m=[-200.0,200.0,-200.0,200.0]", "data.sensors_per_line=8", "data.n_train=300",
     "data.n_val=100", "data.n_test=100", "localizer.n_inversion=3", "localizer.n_crlb=10",
 ]
 
 
-def _run(args, tmp_path, check=True):
-    env = dict(os.environ, OMP_NUM_THREADS="1")
-    out = subprocess.run(
-        [sys.executable, "-c", "from uwmarl.cli.localize import main; main()", *args,
-         f"data.cache_dir={tmp_path / 'cache'}", f"hydra.run.dir={tmp_path / 'run'}"],
-        cwd=ROOT, capture_output=True, text=True, env=env, timeout=300,
-    )
-    if check:
-        assert out.returncode == 0, out.stderr[-2000:]
-    return out
+@dataclass
+class Result:
+    returncode: int
+    stdout: str
+    stderr: str
+
+
+@pytest.fixture
+def localize(monkeypatch, capsys, tmp_path):
+    """``uwmarl-localize`` in-process (its ``main``, as the console script calls it): the exit
+    code, stdout and stderr a user sees (``tests/cli/test_bad_input.py`` runs the entry points
+    as processes)."""
+    from uwmarl.cli.localize import main
+
+    def go(args, check=True):
+        code, out, err = run_main(monkeypatch, capsys, main, *args,
+                                  f"data.cache_dir={tmp_path / 'cache'}",
+                                  f"hydra.run.dir={tmp_path / 'run'}")  # fmt: skip
+        if check:
+            assert code == 0, err[-2000:]
+        return Result(code, out, err)
+
+    return go
 
 
 @pytest.fixture(scope="module")
@@ -43,9 +53,9 @@ def checkpoint(tmp_path_factory, make_plan):
     return out / "checkpoints" / "best.pt"
 
 
-def test_eval_on_a_tiny_checkpoint_writes_flat_metrics(checkpoint, tmp_path):
-    out = _run(["mode=eval", f"checkpoint={checkpoint}", "data.noise_eta=0.2", "data.seed=5",
-                *TINY], tmp_path)
+def test_eval_on_a_tiny_checkpoint_writes_flat_metrics(checkpoint, tmp_path, localize):
+    out = localize(["mode=eval", f"checkpoint={checkpoint}", "data.noise_eta=0.2", "data.seed=5",
+                    *TINY])
     run = tmp_path / "run"
     assert out.stdout.strip().splitlines()[-1] == str(run)  # the run folder is printed last
     m = json.loads((run / "metrics.json").read_text())
@@ -69,38 +79,38 @@ def test_eval_on_a_tiny_checkpoint_writes_flat_metrics(checkpoint, tmp_path):
         (["mode=predict"], "unknown mode 'predict'"),
     ],
 )
-def test_bad_input_is_one_line_naming_the_key_or_file(args, match, checkpoint, tmp_path):
+def test_bad_input_is_one_line_naming_the_key_or_file(args, match, checkpoint, localize):
     args = [f"checkpoint={checkpoint}" if a == "CKPT" else a for a in args]
-    out = _run([*args, *TINY], tmp_path, check=False)
+    out = localize([*args, *TINY], check=False)
     assert out.returncode == 2, out.stderr[-2000:]
     err = out.stderr.strip()
     assert err.startswith("error: ") and "\n" not in err and match in err, err
 
 
-def test_corrupt_checkpoint_is_refused(checkpoint, tmp_path):
+def test_corrupt_checkpoint_is_refused(checkpoint, tmp_path, localize):
     bad = tmp_path / "bad.pt"
     bad.write_bytes(checkpoint.read_bytes()[:-10])
     (tmp_path / "bad.pt.sha256").write_text(
         (checkpoint.parent / "best.pt.sha256").read_text())
-    out = _run(["mode=eval", f"checkpoint={bad}", *TINY], tmp_path, check=False)
+    out = localize(["mode=eval", f"checkpoint={bad}", *TINY], check=False)
     assert out.returncode == 2 and "corrupt" in out.stderr
 
 
-def test_figures_from_run_folders(checkpoint, tmp_path):
-    out = _run(["mode=figures", f"runs={checkpoint.parent.parent}"], tmp_path)
+def test_figures_from_run_folders(checkpoint, tmp_path, localize):
+    out = localize(["mode=figures", f"runs={checkpoint.parent.parent}"])
     run = tmp_path / "run"
     assert (run / "accuracy.png").stat().st_size > 1000 and (run / "loss.png").is_file()
     assert out.stdout.strip().splitlines()[-1] == str(run)
-    out = _run(["mode=figures", f"runs={tmp_path / 'nothing'}"], tmp_path, check=False)
+    out = localize(["mode=figures", f"runs={tmp_path / 'nothing'}"], check=False)
     assert out.returncode == 2 and "runs folder not found" in out.stderr
 
 
-def test_eval_refuses_another_earth_model_unless_allowed(checkpoint, tmp_path):
+def test_eval_refuses_another_earth_model_unless_allowed(checkpoint, localize):
     """A localizer trained in 50 m of water is refused on 20 m data (naming the physics key),
     and runs there with the explicit override."""
-    out = _run(["mode=eval", f"checkpoint={checkpoint}", "physics=shallow20m", *TINY], tmp_path,
-               check=False)
+    out = localize(["mode=eval", f"checkpoint={checkpoint}", "physics=shallow20m", *TINY],
+                   check=False)
     lines = out.stderr.strip().splitlines()
     assert out.returncode == 2 and len(lines) == 1 and "physics.depth_m" in lines[0], out.stderr
-    _run(["mode=eval", f"checkpoint={checkpoint}", "physics=shallow20m",
-          "localizer.allow_physics_mismatch=true", *TINY], tmp_path)
+    localize(["mode=eval", f"checkpoint={checkpoint}", "physics=shallow20m",
+              "localizer.allow_physics_mismatch=true", *TINY])
