@@ -25,6 +25,7 @@ train:
   steps_per_batch: 25
   eval_every: 1
   figure_every: 1
+  average_from: null   # a recipe's averaging window (epochs 100-150) lies past these 2 epochs
   progress: false
 eval:
   episodes: 2

@@ -81,3 +81,18 @@ def test_the_quick_profile_shrinks_a_recipes_budgets(root):
         assert quick.train[key] == quick_only.train[key], key
     assert quick.algorithm.hidden == quick_only.algorithm.hidden
     assert quick.algorithm.actor_ema == 1e-4  # what the profile does not budget stays the recipe's
+
+
+@pytest.mark.parametrize("root", ["uwmarl_train", "uwmarl_pipeline"])
+@pytest.mark.parametrize("profile", ["default", "quick"])
+@pytest.mark.parametrize("recipe", RECIPES)
+def test_every_recipe_passes_the_entry_checks(recipe, profile, root):
+    """``uwmarl-train`` and ``make run`` accept every recipe at full budget and as a smoke run
+    (``profile=quick`` shrinks the epochs, so it also drops an averaging window beyond them)."""
+    import importlib
+
+    from uwmarl.cli._hydra import precheck
+
+    importlib.import_module("uwmarl.cli.pipeline")  # registers the pipeline schema
+    assert precheck(root, [f"profile={profile}", f"recipe={recipe}", "env=train"]) is None
+
