@@ -8,7 +8,8 @@ in ``conf/`` states only its deltas from them. Checked here:
 (b) no YAML file in ``conf/`` restates a value that its defaults already give: a group file
     against its schema and the options its defaults list inherits, a ``_global_`` file (profile,
     recipe, experiment) or a root file against the option it selects for each group it sets
-    (the schema default where it selects none);
+    (the schema default where it selects none); a profile may restate a default that a recipe
+    changes (it applies after the recipes);
 (c) both checks report a planted restatement / delta.
 """
 
@@ -207,9 +208,23 @@ def global_inherited(conf: Path, group: str, defaults: list) -> dict:
     return OmegaConf.to_container(ref, resolve=False)
 
 
+def _dotted(values: dict, prefix: str = "") -> set[str]:
+    out = set()
+    for k, v in values.items():
+        out |= _dotted(v, f"{prefix}{k}.") if isinstance(v, dict) else {f"{prefix}{k}"}
+    return out
+
+
+def recipe_keys(conf: Path) -> set[str]:
+    """Every dotted key some recipe sets: a profile applies after the recipes, so its value for
+    such a key is a delta even where it equals the schema default."""
+    return set().union(*(_dotted(_split(p)[1]) for p in (conf / "recipe").glob("*.yaml")))
+
+
 def conf_restatements(conf: Path) -> list[str]:
     """``file:key`` for every value a YAML file under ``conf`` restates (see the module doc)."""
     found = []
+    undone = recipe_keys(conf)
     for path in sorted(conf.rglob("*.yaml")):
         rel = path.relative_to(conf)
         defaults, values, is_global = _split(path)
@@ -237,6 +252,8 @@ def conf_restatements(conf: Path) -> list[str]:
                     reference = OmegaConf.to_container(
                         OmegaConf.merge(reference, inherited[g]), resolve=False)
                 keys += restatements(sub, reference, f"{g}.")
+            if rel.parts[0] == "profile":
+                keys = [k for k in keys if k not in undone]
         found += [f"{rel}:{k}" for k in keys]
     return found
 
@@ -287,10 +304,14 @@ def test_the_checkers_report_planted_values(tmp_path):
         f.write("algorithm:\n  gamma: 0.99\n")  # a _global_ file restating the schema default
     with (conf / "recipe" / "scratch_v5.yaml").open("a") as f:
         f.write("train:\n  select: safe_track\n")  # restating scratch_v2's value (inherited)
+    # a profile restating defaults: one no recipe changes (reported), one a recipe changes
+    (conf / "profile" / "planted.yaml").write_text(
+        "# @package _global_\ntrain:\n  threads: 1\n  epochs: 100\n")
     assert conf_restatements(conf) == [
         "algorithm/isac.yaml:hidden",
         "env/evasive.yaml:random_start",
         "env/evasive.yaml:auv.mass_kg",
+        "profile/planted.yaml:train.threads",
         "recipe/paper.yaml:algorithm.gamma",
         "recipe/scratch_v5.yaml:train.select",
     ]
