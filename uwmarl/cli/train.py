@@ -19,20 +19,20 @@ from omegaconf import DictConfig
 
 from uwmarl.cli._hydra import cli, run_dir
 from uwmarl.config import to_object
-from uwmarl.rl.train import train_run
+from uwmarl.rl.train import deployed_file, train_run
 from uwmarl.utils.device import resolve_device
 
 
 def task(cfg: DictConfig) -> None:
     device = resolve_device(cfg.device)
-    algo = to_object(cfg.algorithm)
-    row = train_run(algo, to_object(cfg.env), to_object(cfg.train), to_object(cfg.eval),
+    algo, train_cfg = to_object(cfg.algorithm), to_object(cfg.train)
+    row = train_run(algo, to_object(cfg.env), train_cfg, to_object(cfg.eval),
                     seed=int(cfg.seed), out_dir=run_dir(), resume=cfg.resume,
                     device=device)  # fmt: skip
     print(f"{algo.name}: {row['epoch']} epochs, {row['frames']} frames, {row['updates']} updates; "
           f"train team reward {row.get('train/team_reward', float('nan')):.4g}, "
           f"eval track ratio {row.get('eval/track_ratio', float('nan')):.3f}; "
-          f"deployed policy {run_dir() / row['deployed']}")  # fmt: skip
+          f"deployed policy {run_dir() / deployed_file(train_cfg)}")  # fmt: skip
 
 
 main = cli(task, config_name="uwmarl_train")
