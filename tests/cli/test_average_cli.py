@@ -207,3 +207,26 @@ def test_average_from_errors_are_one_line(extra, msg, tmp_path, monkeypatch, cap
                             *extra, f"hydra.run.dir={tmp_path / 'run'}")  # fmt: skip
     assert code == 2 and msg in err and len(err.strip().splitlines()) == 1, err
     assert not (tmp_path / "run" / "checkpoint.pt").exists()
+
+
+def test_a_run_resumed_into_another_folder_averages_its_whole_window(tmp_path, monkeypatch,
+                                                                     capsys):
+    """Resumed into a new folder (``make run``'s ``pipeline.policy_resume``), a run carries the
+    earlier snapshots over, so ``train.average_from`` averages the same epochs as an uninterrupted
+    run would, not only those trained after the resume."""
+    from uwmarl.cli.train import main as train_main
+
+    first, second = tmp_path / "first", tmp_path / "second"
+    args = ("profile=quick", "env=train", "train.snapshot_every=1", "train.figure_every=0")
+    assert run_main(monkeypatch, capsys, train_main, *args, "train.epochs=2",
+                    f"hydra.run.dir={first}")[0] == 0  # fmt: skip
+    code, _, err = run_main(monkeypatch, capsys, train_main, *args, "train.epochs=3",
+                            "train.average_from=1", f"resume={first / 'checkpoint.pt'}",
+                            f"hydra.run.dir={second}")  # fmt: skip
+    assert code == 0, err
+    assert load_checkpoint(second / AVERAGED)["averaged"]["epochs"] == [1, 2, 3]
+    for e in (1, 2):  # the carried snapshots are the first run's
+        a, b = load_checkpoint(snapshot_path(first, e)), load_checkpoint(snapshot_path(second, e))
+        for part, entries in a["learner"].items():
+            if part != "counters":
+                assert all(torch.equal(b["learner"][part][k], v) for k, v in entries.items())

@@ -57,6 +57,12 @@ def snapshot_path(out_dir: str | Path, epoch: int) -> Path:
     return Path(out_dir) / SNAPSHOTS / f"epoch_{epoch:04d}.pt"
 
 
+def snapshot_epochs(run: str | Path) -> dict[int, Path]:
+    """{epoch: file} of the run folder's ``snapshots/epoch_<k>.pt``, by epoch (empty if none)."""
+    found = {f: re.fullmatch(r"epoch_(\d+)", f.stem) for f in (Path(run) / SNAPSHOTS).glob("*.pt")}
+    return dict(sorted((int(m[1]), f) for f, m in found.items() if m))
+
+
 def snapshot_files(run: str | Path, first_epoch: int = 1,
                    last_epoch: int | None = None) -> list[Path]:
     """The run's ``snapshots/epoch_<k>.pt`` from epoch ``first_epoch`` to ``last_epoch`` (every
@@ -70,9 +76,7 @@ def snapshot_files(run: str | Path, first_epoch: int = 1,
     if not run.is_dir():
         raise ConfigError(f"run={run}: no such run folder")
     last = float("inf") if last_epoch is None else last_epoch
-    epochs = {f: re.fullmatch(r"epoch_(\d+)", f.stem) for f in (run / SNAPSHOTS).glob("*.pt")}
-    files = sorted((f for f, m in epochs.items() if m and first_epoch <= int(m[1]) <= last),
-                   key=lambda f: int(epochs[f][1]))  # fmt: skip
+    files = [f for e, f in snapshot_epochs(run).items() if first_epoch <= e <= last]
     if not files:
         window = "on" if last_epoch is None else f"to {last_epoch}"
         raise ConfigError(f"run={run} holds no policy snapshot from epoch {first_epoch} {window} "

@@ -33,6 +33,7 @@ from uwmarl.rl.checkpoint import (
     checkpoint_state,
     load_checkpoint,
     policy_snapshot,
+    snapshot_epochs,
     snapshot_path,
     spec_sizes,
 )
@@ -209,6 +210,19 @@ def check_selection(select: str | None, eval_every: int) -> None:
                           "train.eval_every must be > 0")  # fmt: skip
 
 
+def carry_snapshots(resume, out: Path, upto: int) -> None:
+    """Copy the policy snapshots of epochs up to ``upto`` from a resumed checkpoint's run folder
+    into ``out`` when that is another folder, so the run folder holds its whole sequence (the
+    window ``train.average_from`` averages included)."""
+    src = Path(resume).parent
+    if src.resolve() == out.resolve():
+        return
+    for epoch, f in snapshot_epochs(src).items():
+        dst = snapshot_path(out, epoch)
+        if epoch <= upto and not dst.exists():
+            atomic_torch_save(load_checkpoint(f), dst)
+
+
 def carry_best(history: list[dict], resume, out: Path) -> tuple[float, int]:
     """(best score, its epoch) of a resumed run's history, with that epoch's ``best.pt`` copied
     next to the resumed checkpoint into ``out``; ``(-inf, 0)`` (the next evaluation writes
@@ -314,6 +328,8 @@ def train(
         history, start = resume_from(learner, resume, algo_dict=algo_dict, env_cfg=env_cfg,
                                      n_agents=n, epochs=epochs, device=device)  # fmt: skip
     best_score, best_epoch = carry_best(history, resume, out) if select else (-math.inf, 0)
+    if resume is not None and snapshot_every:
+        carry_snapshots(resume, out, start)
     frames_per_epoch = num_envs * steps_per_epoch
     bar = None
     if progress:
