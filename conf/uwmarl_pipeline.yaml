@@ -7,7 +7,7 @@ defaults:
   - env@pipeline_eval_env: paper
   - config
   - suite: default
-  - override recipe: scratch_v7
+  - override recipe: scratch_v8
   - override data: tracking50m
   - override physics: shallow20m
   - override env: train

@@ -82,11 +82,13 @@ DELIBERATE: dict[str, dict[str, str]] = {
         "env.target.flee_fraction": "recipe=scratch_v4",
         # recipe=scratch_v5: the fifth version on top of it
         "algorithm.actor_own_critic": "recipe=scratch_v5",
-        # recipe=scratch_v7: the seventh on top of scratch_v5 (make run's recipe; it sets
-        # train.select back to the default, so scratch_v2's selection is no delta here)
+        # recipe=scratch_v7: the seventh on top of scratch_v5 (it sets train.select back to
+        # the default, so scratch_v2's selection is no delta here)
         "algorithm.actor_ema": "recipe=scratch_v7",
         "train.epochs": "recipe=scratch_v7",
         "train.snapshot_every": "recipe=scratch_v7",
+        # recipe=scratch_v8: make run's recipe, scratch_v7 deploying its last snapshots' average
+        "train.average_from": "recipe=scratch_v8",
         # the root's own line: fixes extrapolated between refreshes
         "pipeline.predict": "uwmarl_pipeline.yaml",
     },
