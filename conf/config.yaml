@@ -9,7 +9,7 @@ defaults:
   - train: default
   - eval: default
   # a recipe (README "Stage 2b"): differences from Table I for env, algorithm and train, applied
-  # after their groups; recipe=scratch_v7 is the from-scratch recipe of README's headline (with
+  # after their groups; recipe=scratch_v8 is the from-scratch recipe of README's headline (with
   # env=train). The profile comes after it, so profile=quick shrinks a recipe's budgets too.
   - recipe: paper
   - profile: default

@@ -50,7 +50,7 @@ TABLE = [
                                     "flags are checked"),
     (r"pytest .*", COMPOSE, "its test files and -k names exist (make test runs them)"),
     (r"uwmarl-field", RUN, ()),
-    (r"uwmarl-train recipe=scratch_v7 env=train seed=0", RUN, ()),
+    (r"uwmarl-train recipe=scratch_v8 env=train seed=0", RUN, ()),
     (r"uwmarl-eval suite=default checkpoint=outputs/train/<time>/checkpoint\.pt", RUN, ()),
     (r"uwmarl-eval suite=default policy=heuristic", RUN, ()),
     (r"uwmarl-localize \+experiment=tracking50m", RUN, ()),
