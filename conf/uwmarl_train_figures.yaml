@@ -3,6 +3,7 @@ defaults:
   - config
   - _self_
 runs: null        # PATH of a sweep folder (or one run); every run's history.json under it is read
+epochs: null      # N: every run over its first N epochs (one budget); null: each run as long as it is
 last_epochs: 50   # Fig 7 window (the paper's 50)
 suites: []        # uwmarl-eval suite=... checkpoints=[...] folders: suite rows against training budget
 reference: null   # a uwmarl-eval suite=... policy=heuristic folder: the floors' reference policy

@@ -81,3 +81,21 @@ def test_train_cli_writes_run_folder_and_figures(tmp_path, monkeypatch, capsys):
     summary = json.loads((figs / "summary.json").read_text())
     assert summary["final"]["masac"]["seeds"] == 1
     assert (figs / "fig6_reward_curves.png").is_file() and (figs / "fig7_last_epochs.png").is_file()
+
+
+def test_train_figures_budget_errors_are_one_line(tmp_path, monkeypatch, capsys):
+    from uwmarl.cli.train_figures import main as fig_main
+
+    run = tmp_path / "runs" / "masac_0"
+    run.mkdir(parents=True)
+    (run / "run.json").write_text(json.dumps({"algorithm": "masac"}))
+    (run / "history.json").write_text(json.dumps([{"epoch": 1, "train/team_reward": 1.0}]))
+    for args, expect in ((["epochs=0"], "epochs=0: must be a positive whole number"),
+                         (["epochs=abc"], "epochs=abc"),
+                         (["last_epochs=0"], "last_epochs=0"),
+                         (["epochs=2"], "epochs=2: the run"),
+                         (["epochs=1", "last_epochs=50"], "last_epochs=50: longer than")):
+        code, _, err = _run(monkeypatch, capsys, fig_main, f"runs={tmp_path / 'runs'}",
+                            f"hydra.run.dir={tmp_path / 'figs'}", *args)  # fmt: skip
+        lines = err.strip().splitlines()
+        assert code == 2 and len(lines) == 1 and expect in lines[0], (args, err)

@@ -46,3 +46,29 @@ def test_wall_time_figure_has_a_panel_per_logged_key():
     assert len(eval_vs_wall_time(plain).axes) == 2
     selected = {"masac": [[{"epoch": 1, **row, "select/score": 0.4}]]}
     assert len(eval_vs_wall_time(selected).axes) == 3
+
+
+def _write_run(folder, algorithm, n_epochs):
+    import json
+
+    folder.mkdir(parents=True)
+    (folder / "run.json").write_text(json.dumps({"algorithm": algorithm}))
+    (folder / "history.json").write_text(json.dumps(
+        [{"epoch": i + 1, "train/team_reward": float(i)} for i in range(n_epochs)]))
+
+
+def test_load_runs_cuts_every_run_to_one_budget(tmp_path):
+    from uwmarl.rl.figures import load_runs
+    from uwmarl.utils import ConfigError
+
+    _write_run(tmp_path / "masac_s0", "masac", 200)  # trained on beyond the budget
+    _write_run(tmp_path / "sac_s0", "sac", 150)
+    whole = load_runs(tmp_path)
+    assert (len(whole["masac"][0]), len(whole["sac"][0])) == (200, 150)
+    cut = load_runs(tmp_path, epochs=150)
+    assert [len(h) for h in cut["masac"] + cut["sac"]] == [150, 150]
+    assert cut["masac"][0][-1]["epoch"] == 150  # the first 150 epochs, not the last
+    # Fig 7's window then ends at epoch 150 for both: the mean of epochs 101-150 is 124.5
+    assert last_epochs(cut, last=50)["masac"]["mean"] == pytest.approx(124.5)
+    with pytest.raises(ConfigError, match=r"epochs=160: the run .*sac_s0 has 150 epochs"):
+        load_runs(tmp_path, epochs=160)

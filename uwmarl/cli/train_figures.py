@@ -18,6 +18,9 @@ policy's track ratio and the floor ``reference - floor_margin``, and the JSON sa
 whether every scenario meets the floor with at most ``max_contacts`` contacts per episode:
 
     uwmarl-train-figures runs=<runs> "suites=[<suite of the snapshots>]" reference=<heuristic suite>
+
+``epochs=N`` draws every run over its first ``N`` epochs (one budget for runs trained to
+different lengths; a run with fewer epochs is an error naming it).
 """
 
 from __future__ import annotations
@@ -45,11 +48,14 @@ from uwmarl.utils.io import atomic_write_bytes, atomic_write_json
 def task(cfg: DictConfig) -> None:
     if not cfg.runs or not Path(str(cfg.runs)).is_dir():
         raise ConfigError(f"runs={cfg.runs} is not a folder of training runs")
-    runs = load_runs(str(cfg.runs))
+    epochs = None if cfg.epochs is None else _positive(cfg, "epochs")
+    last = _positive(cfg, "last_epochs")
+    runs = load_runs(str(cfg.runs), epochs=epochs)
+    if epochs is not None and last > epochs:
+        raise ConfigError(f"last_epochs={last}: longer than the runs drawn (epochs={epochs})")
     if not runs:
         raise ConfigError(f"runs={cfg.runs} holds no training run (run.json + history.json)")
     out = run_dir()
-    last = int(cfg.last_epochs)
     atomic_write_bytes(out / "fig6_reward_curves.png", png_bytes(fig6(runs)))
     atomic_write_bytes(out / "fig7_last_epochs.png", png_bytes(fig7(runs, last=last)))
     atomic_write_bytes(out / "eval_vs_wall_time.png", png_bytes(eval_vs_wall_time(runs)))
@@ -63,6 +69,13 @@ def task(cfg: DictConfig) -> None:
         print(f"{algo}: {len(rows)} runs, {min(len(h) for h in rows)} epochs")
     if cfg.suites:
         budget(list(cfg.suites), cfg, out)
+
+
+def _positive(cfg: DictConfig, key: str) -> int:
+    value = cfg[key]
+    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+        raise ConfigError(f"{key}={value}: must be a positive whole number of epochs")
+    return value
 
 
 def budget(suites: list, cfg: DictConfig, out: Path) -> None:

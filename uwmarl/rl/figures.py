@@ -19,21 +19,31 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
+from uwmarl.utils import ConfigError
 from uwmarl.utils.stats import mean_ci
 
 ORDER = ("masac", "isac", "sac", "ppo")
 
 
-def load_runs(root: str | Path) -> dict[str, list[list[dict]]]:
+def load_runs(root: str | Path, epochs: int | None = None) -> dict[str, list[list[dict]]]:
     """{algorithm: [history of each seed]} from every ``run.json`` + ``history.json`` under
-    ``root`` (a sweep folder, or one run; runs still in progress count with their epochs)."""
+    ``root`` (a sweep folder, or one run; runs still in progress count with their epochs).
+
+    ``epochs`` compares every run at one budget: each history is cut to its first ``epochs``
+    epochs (a run trained on further is drawn as it stood then), and a run with fewer is a
+    :class:`~uwmarl.utils.ConfigError` naming its folder, not a shorter curve."""
     runs: dict[str, list[list[dict]]] = {}
     for m in sorted(Path(root).rglob("run.json")):
         h = m.with_name("history.json")
         meta = json.loads(m.read_text())
         if not h.is_file() or "algorithm" not in meta:
             continue
-        runs.setdefault(meta["algorithm"], []).append(json.loads(h.read_text()))
+        history = json.loads(h.read_text())
+        if epochs is not None:
+            history = [r for r in history if int(r["epoch"]) <= epochs]
+            if len(history) < epochs:
+                raise ConfigError(f"epochs={epochs}: the run {m.parent} has {len(history)} epochs")
+        runs.setdefault(meta["algorithm"], []).append(history)
     return runs
 
 
