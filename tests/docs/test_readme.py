@@ -202,11 +202,20 @@ def _hydra_args(cmd: Command) -> tuple[str, list[str]]:
     return CONFIG.get(cmd.prog, "config"), list(cmd.args)
 
 
+def _register() -> None:
+    """The config store's schemas, as every entry point registers them before composing (so a
+    test here composes the same configs when it runs alone)."""
+    import uwmarl.cli.pipeline  # noqa: F401 - registers the pipeline schema
+    from uwmarl.config import register_all
+
+    register_all()
+
+
 @cache
 def _precheck(config: str, args: tuple[str, ...]) -> str | None:
-    import uwmarl.cli.pipeline  # noqa: F401 - registers the pipeline schema
     from uwmarl.cli._hydra import precheck
 
+    _register()
     return precheck(config, list(args))
 
 
@@ -216,6 +225,7 @@ def _combos(config: str, args: tuple[str, ...]) -> list[list[str]]:
 
     from uwmarl.cli._hydra import CONF_DIR, sweep_combinations
 
+    _register()
     with initialize_config_dir(config_dir=CONF_DIR, version_base="1.3"):
         return sweep_combinations(config, list(args))
 
@@ -226,6 +236,7 @@ def _dirname(config: str, combo: tuple[str, ...]) -> str:
 
     from uwmarl.cli._hydra import CONF_DIR
 
+    _register()
     with initialize_config_dir(config_dir=CONF_DIR, version_base="1.3"):
         cfg = compose(config_name=config, overrides=list(combo), return_hydra_config=True)
         return cfg.hydra.job.override_dirname
