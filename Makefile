@@ -42,7 +42,8 @@ bench: $(STAMP)
 
 # README's figures, drawn again from run folders into docs/figures/ (uwmarl/cli/figures.py). Each
 # input is a run folder or a folder of them (its newest run is used); a missing one is skipped,
-# e.g. `make figures TRAIN_RUNS=outputs/multirun/train/<time> SUITE_RUN=outputs/eval/<time>`.
+# e.g. `make figures TRAIN_RUNS=outputs/multirun/train/<time> SUITE_RUN=outputs/eval/<time>`;
+# ALGO_EPOCHS=N draws the algorithm comparison (ALGO_RUNS) over every run's first N epochs.
 FIG_OUT       ?= docs/figures
 PIPELINE_RUN  ?= outputs/pipeline
 TRAIN_RUNS    ?= outputs/multirun/train
@@ -51,11 +52,12 @@ SUITE_RUN     ?= outputs/eval
 HEURISTIC_RUN ?= outputs/eval
 LOC_RUNS      ?= outputs/multirun/localize
 FIELD_RUN     ?= outputs/field
+ALGO_EPOCHS   ?=
 
 figures: $(STAMP)
 	$(PY) -m uwmarl.cli.figures "FIG_OUT=$(FIG_OUT)" "PIPELINE_RUN=$(PIPELINE_RUN)" \
 	    "TRAIN_RUNS=$(TRAIN_RUNS)" "ALGO_RUNS=$(ALGO_RUNS)" "SUITE_RUN=$(SUITE_RUN)" "HEURISTIC_RUN=$(HEURISTIC_RUN)" \
-	    "LOC_RUNS=$(LOC_RUNS)" "FIELD_RUN=$(FIELD_RUN)"
+	    "LOC_RUNS=$(LOC_RUNS)" "FIELD_RUN=$(FIELD_RUN)" "ALGO_EPOCHS=$(ALGO_EPOCHS)"
 
 clean:
 	rm -rf $(VENV) .pytest_cache .ruff_cache

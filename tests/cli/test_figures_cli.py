@@ -104,6 +104,28 @@ def test_missing_folders_are_skipped_and_non_runs_refused(runs, tmp_path, monkey
     assert not (tmp_path / "bad").exists()  # nothing written when an input is refused
 
 
+def test_algo_epochs_draws_the_comparison_at_one_budget(runs, tmp_path, monkeypatch, capsys):
+    """``ALGO_EPOCHS=N`` cuts every run of the comparison to its first N epochs (the training
+    runs are 3 epochs long): Fig 7's window then ends at epoch N; N beyond a run, or not a
+    positive number, is a one-line error before any figure is written."""
+    from uwmarl.cli.figures import _train
+
+    sweep = runs / "outputs/multirun/train/2026-01-01_00-00-03"
+    assert _train(sweep, "fig7", 2) != _train(sweep, "fig7", None)  # a different window
+    assert _train(sweep, "fig7", 3) == _train(sweep, "fig7", None)  # the whole runs
+    code, out, err = _main(monkeypatch, capsys, runs, f"FIG_OUT={tmp_path / 'ok'}",
+                           "ALGO_EPOCHS=2")  # fmt: skip
+    assert code == 0, err
+    assert (tmp_path / "ok" / "fig7_algorithms.png").read_bytes() == _train(sweep, "fig7", 2)
+    for bad, expect in (("ALGO_EPOCHS=0", "ALGO_EPOCHS=0: must be a positive whole number"),
+                        ("ALGO_EPOCHS=two", "ALGO_EPOCHS=two"),
+                        ("ALGO_EPOCHS=4", "epochs=4: the run")):
+        code, _, err = _main(monkeypatch, capsys, runs, f"FIG_OUT={tmp_path / 'bad'}", bad)
+        lines = err.strip().splitlines()
+        assert code == 2 and len(lines) == 1 and expect in lines[0], (bad, err)
+    assert not (tmp_path / "bad").exists()  # nothing written when an option is refused
+
+
 @pytest.mark.skipif(shutil.which("make") is None, reason="needs make")
 def test_make_figures_passes_every_variable(runs, tmp_path):
     """The Makefile's recipe (printed by ``make -n``) names every input, and runs as it is."""

@@ -2,7 +2,7 @@
 
     python -m uwmarl.cli.figures [FIG_OUT=docs/figures] [PIPELINE_RUN=outputs/pipeline] \\
         [TRAIN_RUNS=outputs/multirun/train] [SUITE_RUN=outputs/eval] [HEURISTIC_RUN=outputs/eval] \\
-        [LOC_RUNS=outputs/multirun/localize] [FIELD_RUN=outputs/field]
+        [LOC_RUNS=outputs/multirun/localize] [FIELD_RUN=outputs/field] [ALGO_EPOCHS=N]
 
 Each input is a run folder, or a folder of them (its newest run is used: ``outputs/pipeline``
 after ``make run``); ``TRAIN_RUNS`` and ``LOC_RUNS`` are a sweep folder or any folder holding the
@@ -11,6 +11,8 @@ what the run folder keeps (``history.json``, ``field.npz``, the episodes in ``tr
 a run folder written before episodes were kept gives its PNG as it is) and written atomically
 into ``FIG_OUT``. A missing input skips its figures with one line; an input that exists but holds
 no run of its kind is an error (one line, exit status 2) before anything is written.
+``ALGO_EPOCHS=N`` draws the algorithm comparison (``ALGO_RUNS``) over every run's first ``N``
+epochs (``uwmarl-train-figures epochs=N``: runs trained to different lengths at one budget).
 """
 
 from __future__ import annotations
@@ -124,10 +126,10 @@ def _episode(run: Path, stem: str, fig8: bool = False) -> bytes:
     return png_bytes(episode_figure(scene, episode))
 
 
-def _train(run: Path, which: str) -> bytes:
+def _train(run: Path, which: str, epochs: int | None = None) -> bytes:
     from uwmarl.rl.figures import eval_vs_wall_time, fig6, fig7, load_runs, png_bytes
 
-    runs = load_runs(run)
+    runs = load_runs(run, epochs=epochs)
     draw = {"fig6": fig6, "fig7": fig7, "wall": eval_vs_wall_time}[which]
     return png_bytes(draw(runs))
 
@@ -155,38 +157,52 @@ class Figure:
     name: str  # file in FIG_OUT
     var: str  # the input it is drawn from
     needs: str | None  # episode (stem of .npz / .png) the run must hold (else it is skipped)
-    draw: Callable[[Path], bytes]
+    draw: Callable[[Path, dict], bytes]  # (run folder, the options: ALGO_EPOCHS) -> PNG bytes
 
 
 FIGURES = (
     Figure("fig8_fused_make_run.png", "PIPELINE_RUN", None,
-           lambda r: _episode(r, "trajectory", fig8=True)),
-    Figure("fig6_masac_scratch.png", "TRAIN_RUNS", None, lambda r: _train(r, "fig6")),
-    Figure("scratch_eval_vs_wall_time.png", "TRAIN_RUNS", None, lambda r: _train(r, "wall")),
-    Figure("fig6_algorithms.png", "ALGO_RUNS", None, lambda r: _train(r, "fig6")),
-    Figure("fig7_algorithms.png", "ALGO_RUNS", None, lambda r: _train(r, "fig7")),
+           lambda r, o: _episode(r, "trajectory", fig8=True)),
+    Figure("fig6_masac_scratch.png", "TRAIN_RUNS", None, lambda r, o: _train(r, "fig6")),
+    Figure("scratch_eval_vs_wall_time.png", "TRAIN_RUNS", None, lambda r, o: _train(r, "wall")),
+    Figure("fig6_algorithms.png", "ALGO_RUNS", None,
+           lambda r, o: _train(r, "fig6", o["ALGO_EPOCHS"])),
+    Figure("fig7_algorithms.png", "ALGO_RUNS", None,
+           lambda r, o: _train(r, "fig7", o["ALGO_EPOCHS"])),
     Figure("scratch_seed0_table1.png", "SUITE_RUN", "trajectory_table1",
-           lambda r: _episode(r, "trajectory_table1")),
+           lambda r, o: _episode(r, "trajectory_table1")),
     Figure("scratch_seed0_evasive.png", "SUITE_RUN", "trajectory_evasive",
-           lambda r: _episode(r, "trajectory_evasive")),
+           lambda r, o: _episode(r, "trajectory_evasive")),
     Figure("heuristic_evasive.png", "HEURISTIC_RUN", "trajectory_evasive",
-           lambda r: _episode(r, "trajectory_evasive")),
-    Figure("localize_accuracy.png", "LOC_RUNS", None, lambda r: _localize(r, "accuracy")),
-    Figure("localize_loss.png", "LOC_RUNS", None, lambda r: _localize(r, "loss")),
-    Figure("field_profile.png", "FIELD_RUN", None, _field),
+           lambda r, o: _episode(r, "trajectory_evasive")),
+    Figure("localize_accuracy.png", "LOC_RUNS", None, lambda r, o: _localize(r, "accuracy")),
+    Figure("localize_loss.png", "LOC_RUNS", None, lambda r, o: _localize(r, "loss")),
+    Figure("field_profile.png", "FIELD_RUN", None, lambda r, o: _field(r)),
 )  # fmt: skip
 
 
-DEFAULTS = {"FIG_OUT": "docs/figures", **{k: s.default for k, s in SOURCES.items()}}
+#: options that are not input folders, with their defaults ("": each run as long as it is)
+OPTIONS = {"ALGO_EPOCHS": ""}
+DEFAULTS = {"FIG_OUT": "docs/figures", **{k: s.default for k, s in SOURCES.items()}, **OPTIONS}
+
+
+def options(values: dict[str, str]) -> dict:
+    """The :data:`OPTIONS` parsed (``ALGO_EPOCHS``: None or a positive whole number)."""
+    raw = values["ALGO_EPOCHS"]
+    if raw == "":
+        return {"ALGO_EPOCHS": None}
+    if not raw.isdigit() or int(raw) < 1:
+        raise ConfigError(f"ALGO_EPOCHS={raw}: must be a positive whole number of epochs")
+    return {"ALGO_EPOCHS": int(raw)}
 
 
 def parse_args(argv: list[str]) -> dict[str, str]:
-    """The ``KEY=PATH`` arguments (the make variables); the others take their defaults."""
+    """The ``KEY=VALUE`` arguments (the make variables); the others take their defaults."""
     values = {}
     for arg in argv:
         key, sep, value = arg.partition("=")
         if not sep or key not in DEFAULTS:
-            raise ConfigError(f"{arg!r}: expected KEY=PATH with KEY one of {', '.join(DEFAULTS)}")
+            raise ConfigError(f"{arg!r}: expected KEY=VALUE with KEY one of {', '.join(DEFAULTS)}")
         values[key] = value
     return values
 
@@ -198,8 +214,13 @@ def make_figures(given: dict[str, str], log: Callable[[str], None] = print) -> l
     from uwmarl.utils.io import atomic_write_bytes
 
     values = {**DEFAULTS, **{k: v for k, v in given.items() if v != ""}}
+    opts = options(values)
     runs = {var: resolve(src, values[var], explicit=values[var] != src.default)
             for var, src in SOURCES.items()}  # fmt: skip - every error before any figure
+    if opts["ALGO_EPOCHS"] is not None and not isinstance(runs["ALGO_RUNS"], str):
+        from uwmarl.rl.figures import load_runs
+
+        load_runs(runs["ALGO_RUNS"], epochs=opts["ALGO_EPOCHS"])  # a run too short: error now
     out = Path(values["FIG_OUT"])
     written = []
     for var in SOURCES:
@@ -212,7 +233,7 @@ def make_figures(given: dict[str, str], log: Callable[[str], None] = print) -> l
                                      for ext in ("npz", "png")):  # fmt: skip
                 log(f"skip {fig.name}: {runs[var]} has no {fig.needs}.png")
                 continue
-            atomic_write_bytes(out / fig.name, fig.draw(runs[var]))
+            atomic_write_bytes(out / fig.name, fig.draw(runs[var], opts))
             written.append(out / fig.name)
             log(f"{out / fig.name} <- {runs[var]}")
     return written
