@@ -19,7 +19,9 @@ With ``suite=<name>`` (``conf/suite/``) it runs the suite's scenarios on the ``e
 table), ``suite.json`` (flat, ``<scenario>/<metric>`` and ``<scenario>/<metric>_ci95``),
 ``suite_rows.json`` and ``trajectory_<scenario>.png`` (its episode in ``trajectory_<scenario>.npz``,
 :func:`uwmarl.envs.render.load_episode`). ``checkpoints=[A,B,C]`` (one checkpoint per
-training seed) runs the suite for each and adds, per scenario, the mean and 95 % CI over seeds.
+training seed) runs the suite for each and adds, per scenario, the mean and 95 % CI over seeds;
+checkpoints of several algorithms are grouped by algorithm, each later group compared with the
+first by a difference row with its Welch 95 % CI (:func:`uwmarl.rl.suite.seeds_report`).
 ``actor=learned`` evaluates the actor the updates trained instead of the deployed policy (they
 differ only in a run with ``algorithm.actor_ema``, whose deployed policy is the weight average).
 """

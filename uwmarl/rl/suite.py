@@ -357,13 +357,44 @@ def across_seeds(per_seed: list[list[dict]], label: str) -> list[dict]:
     for rows in zip(*per_seed):
         row = {"scenario": rows[0]["scenario"], "policy": label, "n_agents": rows[0]["n_agents"],
                "episodes": sum(r["episodes"] for r in rows), "seeds": len(rows)}  # fmt: skip
-        for key, _, _ in TABLE:
-            vals = np.array([np.nan if r.get(key) is None else r[key] for r in rows], float)
-            if np.isnan(vals).all():
+        for key, vals in _per_seed_values(rows):
+            if vals is None:
                 row[key] = row[f"{key}_ci95"] = None
                 continue
-            m, h = mean_ci(vals[~np.isnan(vals)])
+            m, h = mean_ci(vals)
             row[key], row[f"{key}_ci95"] = float(m), float(h)
+        out.append(row)
+    return out
+
+
+def _per_seed_values(rows: list[dict]):
+    """(metric, the finite per-seed values or ``None`` when there are none) for each TABLE
+    metric of one scenario's per-seed rows."""
+    for key, _, _ in TABLE:
+        vals = np.array([np.nan if r.get(key) is None else r[key] for r in rows], float)
+        vals = vals[~np.isnan(vals)]
+        yield key, (vals if vals.size else None)
+
+
+def difference_across_seeds(a: list[list[dict]], b: list[list[dict]], label: str) -> list[dict]:
+    """One row per scenario: the difference of two groups' means over seeds (``a`` minus
+    ``b``, each a list of per-seed suite rows) and ``<metric>_ci95`` its 95 % CI half-width
+    (Welch's t); a metric with fewer than two values in a group is left empty. A CI that
+    excludes 0 says the groups differ at the 5 % level."""
+    from uwmarl.utils.stats import diff_ci
+
+    out = []
+    for rows_a, rows_b in zip(zip(*a), zip(*b)):
+        na, nb = rows_a[0]["n_agents"], rows_b[0]["n_agents"]
+        row = {"scenario": rows_a[0]["scenario"], "policy": label,
+               "n_agents": na if na == nb else f"{na} vs {nb}",
+               "episodes": sum(r["episodes"] for r in (*rows_a, *rows_b)),
+               "seeds": len(rows_a) + len(rows_b)}  # fmt: skip
+        for (key, va), (_, vb) in zip(_per_seed_values(rows_a), _per_seed_values(rows_b)):
+            if va is None or vb is None or va.size < 2 or vb.size < 2:
+                row[key] = row[f"{key}_ci95"] = None
+                continue
+            row[key], row[f"{key}_ci95"] = diff_ci(va, vb)
         out.append(row)
     return out
 
@@ -434,21 +465,33 @@ def suite_report(policy: PolicyUnderTest, env_cfg: EnvConfig, s: SuiteConfig, ou
 
 def seeds_report(paths: list[str], env_cfg: EnvConfig, s: SuiteConfig, out, log=print,
                  device: torch.device | str = "cpu", actor: str = "deployed") -> str:
-    """The suite for one checkpoint per training seed (actors and envs on ``device``): every
-    seed's rows and, per scenario, the mean and 95 % CI over seeds (``suite_rows.json``,
-    ``suite.md``, the table returned)."""
+    """The suite for one checkpoint per training seed (actors and envs on ``device``), written
+    into the folder ``out`` (``suite_rows.json``, ``suite.md``; the table returned).
+
+    The checkpoints are grouped by algorithm (their policy label, in order of first
+    appearance): per scenario, every seed's rows (``<label> #<i>``, ``i`` its place in
+    ``paths``), each group's mean and 95 % CI over its seeds, and, for every later group with at
+    least two seeds when the first has two, the difference ``<first> − <other>`` with its Welch
+    95 % CI (:func:`difference_across_seeds`)."""
     from uwmarl.utils.io import atomic_write_json, atomic_write_text
 
-    per_seed = []
+    groups: dict[str, list[list[dict]]] = {}
     for i, path in enumerate(paths):
         pol = checkpoint_policy_under_test(path, device=device, actor=actor)
         log(f"-- {path}")
         rows, _, _ = run_suite(pol, env_cfg, s, log=log, device=device)
         for r in rows:
             r["policy"] = seed_label(pol.label, i)
-        per_seed.append(rows)
-    mean = across_seeds(per_seed, f"{pol.label}, {len(paths)} seeds")
-    rows = [r for group in zip(*per_seed, mean) for r in group]
+        groups.setdefault(pol.label, []).append(rows)
+    blocks = []  # per group: its seeds' rows and its mean, scenario by scenario
+    for label, per_seed in groups.items():
+        k = len(per_seed)
+        blocks += [*per_seed, across_seeds(per_seed, f"{label}, {k} seed{'s' * (k != 1)}")]
+    (first, ref), *others = groups.items()
+    for label, per_seed in others:
+        if len(ref) >= 2 and len(per_seed) >= 2:
+            blocks.append(difference_across_seeds(ref, per_seed, f"{first} − {label}"))
+    rows = [r for scenario_rows in zip(*blocks) for r in scenario_rows]
     atomic_write_json(out / ROWS, {"checkpoints": paths, "actor": actor, "rows": rows})
     table = markdown_table(rows)
     atomic_write_text(out / "suite.md", table)
