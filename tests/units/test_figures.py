@@ -37,6 +37,23 @@ def test_last_epochs_mean_and_variance():
     assert per_auv["mean"] == pytest.approx(want / 2)
 
 
+def test_last_epochs_differences_against_the_first_algorithm():
+    from uwmarl.rl.figures import last_epochs_differences
+    from uwmarl.utils.stats import diff_ci
+
+    rng = np.random.default_rng(1)
+    masac = [rng.normal(5.0, 1.0, 60) for _ in range(3)]
+    isac = [rng.normal(4.0, 1.0, 60) for _ in range(2)]
+    runs = {**_runs(masac), "isac": _runs(isac)["masac"], "sac": _runs(isac[:1])["masac"]}
+    out = last_epochs_differences(runs, last=50)
+    want = diff_ci([c[-50:].mean() for c in masac], [c[-50:].mean() for c in isac])
+    assert out["isac"]["vs"] == "masac" and (out["isac"]["diff"], out["isac"]["ci"]) == \
+        pytest.approx(want)
+    assert "sac" not in out  # one seed: no interval
+    per_auv = last_epochs_differences(runs, last=50, key="train/agent_reward")
+    assert per_auv["isac"]["diff"] == pytest.approx(want[0] / 2)
+
+
 def test_wall_time_figure_has_a_panel_per_logged_key():
     from uwmarl.rl.figures import eval_vs_wall_time
 

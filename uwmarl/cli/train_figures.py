@@ -6,7 +6,8 @@
 Writes ``fig6_reward_curves.png``, ``fig7_last_epochs.png``, ``eval_vs_wall_time.png`` (the
 in-training evaluation of every run against its training wall time) and ``summary.json`` (per
 algorithm: last-epoch ``eval/`` and ``train/`` means with 95 % CIs over seeds, Fig 7's
-statistics for the team and the per-AUV reward, and the epoch at which each seed first reaches
+statistics for the team and the per-AUV reward, the first algorithm's last-epochs mean minus
+each other's with its Welch 95 % CI over seeds, and the epoch at which each seed first reaches
 90 % of its final reward).
 
 With ``suites=[<folder>,...]`` (``uwmarl-eval suite=... checkpoints=[...]`` output folders whose
@@ -37,6 +38,7 @@ from uwmarl.rl.figures import (
     fig6,
     fig7,
     last_epochs,
+    last_epochs_differences,
     load_runs,
     png_bytes,
     summary,
@@ -64,6 +66,9 @@ def task(cfg: DictConfig) -> None:
         "last_epochs": last_epochs(runs, last=last),
         "last_epochs_per_auv": last_epochs(runs, last=last, key="train/agent_reward"),
         "convergence_epoch": convergence_epochs(runs),
+        "last_epochs_differences": last_epochs_differences(runs, last=last),
+        "last_epochs_differences_per_auv": last_epochs_differences(runs, last=last,
+                                                                   key="train/agent_reward"),
     })  # fmt: skip
     for algo, rows in runs.items():
         print(f"{algo}: {len(rows)} runs, {min(len(h) for h in rows)} epochs")

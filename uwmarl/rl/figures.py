@@ -113,6 +113,25 @@ def last_epochs(runs: dict, *, last: int = 50, key: str = "train/team_reward") -
     return out
 
 
+def last_epochs_differences(runs: dict, *, last: int = 50,
+                            key: str = "train/team_reward") -> dict:
+    """{algo: {"vs", "diff", "ci"}}: the first algorithm's (ORDER) mean reward over the last
+    ``last`` epochs minus each other algorithm's, with the Welch 95 % CI over seeds (each side
+    needs two seeds or more; others are left out): a CI that excludes 0 says they differ."""
+    from uwmarl.utils.stats import diff_ci
+
+    names = _ordered(runs)
+    if not names:
+        return {}
+    per_seed = {a: _curves(runs[a], key)[:, -last:].mean(1) for a in names}
+    first, out = names[0], {}
+    for algo in names[1:]:
+        if per_seed[first].size >= 2 and per_seed[algo].size >= 2:
+            d, h = diff_ci(per_seed[first], per_seed[algo])
+            out[algo] = {"vs": first, "diff": d, "ci": h}
+    return out
+
+
 def fig7(runs: dict, *, last: int = 50, keys=KEYS) -> Figure:
     fig = Figure(figsize=(11, 6.4), dpi=110)
     for j, (key, label) in enumerate(keys):
