@@ -191,9 +191,9 @@ def options(values: dict[str, str]) -> dict:
     raw = values["ALGO_EPOCHS"]
     if raw == "":
         return {"ALGO_EPOCHS": None}
-    if not raw.isdigit() or int(raw) < 1:
-        raise ConfigError(f"ALGO_EPOCHS={raw}: must be a positive whole number of epochs")
-    return {"ALGO_EPOCHS": int(raw)}
+    from uwmarl.rl.figures import positive_epochs
+
+    return {"ALGO_EPOCHS": positive_epochs("ALGO_EPOCHS", int(raw) if raw.isdigit() else raw)}
 
 
 def parse_args(argv: list[str]) -> dict[str, str]:

@@ -41,6 +41,7 @@ from uwmarl.rl.figures import (
     last_epochs_differences,
     load_runs,
     png_bytes,
+    positive_epochs,
     summary,
 )
 from uwmarl.utils import ConfigError
@@ -50,8 +51,8 @@ from uwmarl.utils.io import atomic_write_bytes, atomic_write_json
 def task(cfg: DictConfig) -> None:
     if not cfg.runs or not Path(str(cfg.runs)).is_dir():
         raise ConfigError(f"runs={cfg.runs} is not a folder of training runs")
-    epochs = None if cfg.epochs is None else _positive(cfg, "epochs")
-    last = _positive(cfg, "last_epochs")
+    epochs = None if cfg.epochs is None else positive_epochs("epochs", cfg.epochs)
+    last = positive_epochs("last_epochs", cfg.last_epochs)
     runs = load_runs(str(cfg.runs), epochs=epochs)
     if epochs is not None and last > epochs:
         raise ConfigError(f"last_epochs={last}: longer than the runs drawn (epochs={epochs})")
@@ -74,13 +75,6 @@ def task(cfg: DictConfig) -> None:
         print(f"{algo}: {len(rows)} runs, {min(len(h) for h in rows)} epochs")
     if cfg.suites:
         budget(list(cfg.suites), cfg, out)
-
-
-def _positive(cfg: DictConfig, key: str) -> int:
-    value = cfg[key]
-    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-        raise ConfigError(f"{key}={value}: must be a positive whole number of epochs")
-    return value
 
 
 def budget(suites: list, cfg: DictConfig, out: Path) -> None:

@@ -25,6 +25,15 @@ from uwmarl.utils.stats import mean_ci
 ORDER = ("masac", "isac", "sac", "ppo")
 
 
+def positive_epochs(key: str, value) -> int:
+    """``value`` as a number of epochs, or a one-line ConfigError naming ``key``: the check
+    of every epoch count the figure commands take (``epochs``, ``last_epochs``,
+    ``ALGO_EPOCHS``)."""
+    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+        raise ConfigError(f"{key}={value}: must be a positive whole number of epochs")
+    return value
+
+
 def load_runs(root: str | Path, epochs: int | None = None) -> dict[str, list[list[dict]]]:
     """{algorithm: [history of each seed]} from every ``run.json`` + ``history.json`` under
     ``root`` (a sweep folder, or one run; runs still in progress count with their epochs).
