@@ -7,11 +7,12 @@ from __future__ import annotations
 import pytest
 import torch
 from tensordict import TensorDict
+from tensordict.nn import TensorDictModule
 from torch import nn
 from torchrl.data import Bounded
 from torchrl.modules import MultiAgentMLP
 
-from uwmarl.keys import ACTION, DONE, OBS, REWARD, TERMINATED
+from uwmarl.keys import ACTION, DONE, OBS, Q_VALUE, REWARD, TERMINATED
 from uwmarl.rl.learner import OffPolicyLearner
 from uwmarl.rl.nets import StackedMLP
 
@@ -204,3 +205,35 @@ def test_matmul_precision_is_checked():
 
     with pytest.raises(ConfigError, match="algorithm.matmul_precision='bf16': must be one of"):
         make_learner(True, precision="bf16")
+
+
+def test_direct_write_is_the_librarys_write_without_from_any(monkeypatch):
+    """The fast networks' wrappers write what TensorDictModule writes (same keys, the same
+    tensors), without passing each output through ``TensorDict.from_any``; an output the direct
+    path does not handle (a fresh output TensorDict) still goes through the library's writer."""
+    torch.manual_seed(0)
+    fast, stock = make_learner(True), make_learner(False)
+    td = transitions(8)
+    calls = []
+    original = TensorDict.from_any.__func__
+
+    def counted(cls, obj, **kw):
+        calls.append(obj)
+        return original(cls, obj, **kw)
+
+    monkeypatch.setattr(TensorDict, "from_any", classmethod(counted))
+    for net in (fast.actor, fast.qvalue):
+        out = net(td.clone())
+        assert calls == []
+        module = net.module[0] if net is fast.actor else net  # the actor's parameter module
+        outputs = [out.get(k) for k in module.out_keys]
+        lib = TensorDictModule._write_to_tensordict(module, td.clone(), outputs)  # the library's
+        assert len(calls) == len(module.out_keys)
+        for k in module.out_keys:
+            assert out.get(k) is lib.get(k)
+        calls.clear()
+    assert stock.qvalue(td.clone()) is not None and len(calls) == 1  # TorchRL's writer: from_any
+    calls.clear()
+    module = fast.qvalue
+    fresh = module._write_to_tensordict(td.clone(), [torch.zeros(8, 2, 1)], TensorDict())
+    assert len(calls) == 1 and Q_VALUE in fresh.keys(True)

@@ -3,7 +3,8 @@
 All networks are :class:`torchrl.modules.MultiAgentMLP` over the agent dimension, so one code path
 serves N = 1 (SAC, PPO) and N > 1 (MASAC, ISAC); widths come from the env's specs;
 the TensorDict keys are :mod:`uwmarl.keys`. ``stacked=True`` builds the same networks as
-:class:`StackedMLP` (the SAC family's ``algorithm.fast_update``).
+:class:`StackedMLP` (the SAC family's ``algorithm.fast_update``), wrapped in modules that write
+their outputs directly (:class:`_DirectWrite`).
 """
 
 from __future__ import annotations
@@ -70,9 +71,40 @@ class StackedMLP(nn.Module):
         return h.transpose(0, 1).reshape(*batch, n, h.shape[-1])
 
 
+class _DirectWrite:
+    """Mixin for a :class:`~tensordict.nn.TensorDictModule` that writes its tensor outputs into
+    the input TensorDict directly. The library's writer passes every output through
+    ``TensorDict.from_any``, which returns a tensor unchanged but first asks the import system
+    whether pandas is installed (a file-system search each call, 7 per SAC update); the result is
+    the same TensorDict. Anything but in-place tensor outputs goes through the library's writer."""
+
+    def _write_to_tensordict(self, tensordict, tensors, tensordict_out=None, out_keys=None):
+        keys = self.out_keys_source if out_keys is None else out_keys
+        if (tensordict_out is not None or self.inplace is not True or len(keys) != len(tensors)
+                or not all(isinstance(t, torch.Tensor) for t in tensors)):
+            return super()._write_to_tensordict(tensordict, tensors, tensordict_out, out_keys)
+        for key, tensor in zip(keys, tensors):
+            if key != "_":
+                tensordict.set(key, tensor)
+        return tensordict
+
+
+class DirectTensorDictModule(_DirectWrite, TensorDictModule):
+    """A TensorDictModule writing its outputs directly (:class:`_DirectWrite`)."""
+
+
+class DirectValueOperator(_DirectWrite, ValueOperator):
+    """A ValueOperator writing its outputs directly (:class:`_DirectWrite`)."""
+
+
 def agent_mlp(stacked: bool, **kwargs) -> nn.Module:
     """A per-agent MLP: TorchRL's :class:`MultiAgentMLP`, or its :class:`StackedMLP` form."""
     return (StackedMLP if stacked else MultiAgentMLP)(**kwargs)
+
+
+def value_operator(stacked: bool) -> type[ValueOperator]:
+    """The value wrapper of the stacked (fast) networks writes directly; the other is TorchRL's."""
+    return DirectValueOperator if stacked else ValueOperator
 
 
 def make_actor(
@@ -106,7 +138,8 @@ def make_actor(
         NormalParamExtractor(),  # (..., 2A) -> loc (..., A), positive scale (..., A)
     )
     params = [LOC, SCALE]
-    module = TensorDictModule(body, in_keys=[OBS], out_keys=params)
+    module = (DirectTensorDictModule if stacked else TensorDictModule)(body, in_keys=[OBS],
+                                                                       out_keys=params)
     return ProbabilisticActor(
         module,
         spec=action_spec,
@@ -191,8 +224,8 @@ def make_qvalue(
                         n_agent_outputs=1, n_agents=n_agents, centralised=False,
                         share_params=True, depth=depth, num_cells=hidden,
                         activation_class=nn.ReLU)  # fmt: skip
-        return ValueOperator(_EgoJointMLP(mlp, n_agents, own_action_grad), in_keys=[OBS, ACTION],
-                             out_keys=[Q_VALUE])  # fmt: skip
+        return value_operator(stacked)(_EgoJointMLP(mlp, n_agents, own_action_grad),
+                                       in_keys=[OBS, ACTION], out_keys=[Q_VALUE])  # fmt: skip
     mlp = agent_mlp(
         stacked,
         n_agent_inputs=obs_dim + act_dim,
@@ -204,7 +237,7 @@ def make_qvalue(
         num_cells=hidden,
         activation_class=nn.ReLU,
     )
-    return ValueOperator(_ObsActionMLP(mlp), in_keys=[OBS, ACTION], out_keys=[Q_VALUE])
+    return value_operator(stacked)(_ObsActionMLP(mlp), in_keys=[OBS, ACTION], out_keys=[Q_VALUE])
 
 
 def make_value(
