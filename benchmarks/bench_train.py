@@ -10,6 +10,8 @@ the same replay contents, timed in alternation, best of ``--rounds``, at each of
   ``TensorDictReplayBuffer``; no reward scaling, clipping or checks;
 * ``masac``: the project's learner (``OffPolicyLearner``, the default update);
 * ``masac fast_update``: the same learner with ``algorithm.fast_update=true``;
+* ``masac fast_update + fused critics``: also ``algorithm.fused_critics=true`` (both twin
+  critics in one batched call instead of SACLoss's vmap over them);
 * ``masac fast_update + compile`` (with ``--compile``): also ``algorithm.compile=true`` (the
   first updates compile, about a minute on a CPU, before any timing);
 * ``masac fast_update + medium`` and ``stock + medium`` (with ``--precision medium``): the fast
@@ -136,13 +138,16 @@ def update_rates(threads_list: list[int], rounds: int, n_updates: int,
                            lr=params.lr, gamma=params.gamma, tau=params.tau)  # fmt: skip
     buf.extend(data)
     learners["stock"] = upd
-    variants = [("masac", False, False, "highest"), ("masac fast_update", True, False, "highest")]
+    variants = [("masac", False, False, False, "highest"),
+                ("masac fast_update", True, False, False, "highest"),
+                ("masac fast_update + fused critics", True, True, False, "highest")]
     if compile:
-        variants.append(("masac fast_update + compile", True, True, "highest"))
+        variants.append(("masac fast_update + compile", True, False, True, "highest"))
     if precision is not None:
-        variants.append((f"masac fast_update + {precision}", True, False, precision))
-    for name, fast, compiled, prec in variants:
-        params.fast_update, params.compile, params.matmul_precision = fast, compiled, prec
+        variants.append((f"masac fast_update + {precision}", True, False, False, precision))
+    for name, fast, fused, compiled, prec in variants:
+        params.fast_update, params.fused_critics = fast, fused
+        params.compile, params.matmul_precision = compiled, prec
         torch.manual_seed(0)
         learner = build_learner(params, obs_dim=obs_dim, action_spec=spec, n_agents=n)
         learner.buffer.extend(data)

@@ -37,15 +37,16 @@ def test_stacked_mlp_is_multiagent_mlp(centralised, share, n_agents, batch):
 
 
 def make_learner(fast: bool, *, team: bool = False, compile: bool = False,
-                 precision: str = "highest") -> OffPolicyLearner:
+                 precision: str = "highest", **critic_kw) -> OffPolicyLearner:
     spec = Bounded(-1.0, 1.0, shape=(2, 2))
+    kw = {"centralised": True, "share_actor_params": False} | critic_kw
     return OffPolicyLearner(
-        obs_dim=6, action_spec=spec, n_agents=2, centralised=True, team_critic=team,
-        share_actor_params=False, hidden=32, depth=2, lr=1e-3, gamma=0.99, tau=0.01, alpha=0.2,
+        obs_dim=6, action_spec=spec, n_agents=2, team_critic=team,
+        hidden=32, depth=2, lr=1e-3, gamma=0.99, tau=0.01, alpha=0.2,
         alpha_auto=True, target_entropy=None, buffer_size=1000, batch_size=64,
         updates_per_frame=0.0, warmup_frames=0, grad_clip=1.0, reward_scale=0.1,
         loss_function="l2", fast_update=fast, compile=compile,
-        matmul_precision=precision)  # fmt: skip
+        matmul_precision=precision, **kw)  # fmt: skip
 
 
 def transitions(n: int = 500) -> TensorDict:
@@ -237,3 +238,79 @@ def test_direct_write_is_the_librarys_write_without_from_any(monkeypatch):
     module = fast.qvalue
     fresh = module._write_to_tensordict(td.clone(), [torch.zeros(8, 2, 1)], TensorDict())
     assert len(calls) == 1 and Q_VALUE in fresh.keys(True)
+
+
+@pytest.mark.parametrize("centralised", [False, True])
+@pytest.mark.parametrize("share", [False, True])
+@pytest.mark.parametrize("n_agents", [1, 3])
+@pytest.mark.parametrize("batch", [(5,), (4, 3)])
+def test_members_forward_is_each_members_own_call(centralised, share, n_agents, batch):
+    """Member-stacked weights swapped in (as SACLoss stacks its twins): one call gives, at index
+    e, what member e's own weights give on member e's input."""
+    kw = dict(n_agent_inputs=7, n_agent_outputs=3, n_agents=n_agents, centralised=centralised,
+              share_params=share, depth=2, num_cells=16, activation_class=nn.ReLU)  # fmt: skip
+    torch.manual_seed(0)
+    nets = [StackedMLP(**kw) for _ in range(3)]
+    members = torch.stack([TensorDict.from_module(m) for m in nets]).detach()
+    x = torch.randn(3, *batch, n_agents, 7)
+    module = StackedMLP(**kw)
+    with members.to_module(module):
+        y = module(x)
+    assert y.shape == (3, *batch, n_agents, 3)
+    for e, net in enumerate(nets):
+        torch.testing.assert_close(y[e], net(x[e]), rtol=1e-6, atol=1e-6)
+
+
+#: the critic forms the fused call serves: MASAC's per-AUV centralised critics, its ego-ordered
+#: shared critic with own-action gradients (the recipes'), ISAC's per-AUV and shared critics
+CRITICS = {
+    "centralised": {},
+    "ego shared": {"share_actor_params": True, "share_critic_params": True,
+                   "actor_own_critic": True},
+    "decentralised": {"centralised": False},
+    "decentralised shared": {"centralised": False, "share_critic_params": True},
+}
+
+
+@pytest.mark.parametrize("critic", list(CRITICS))
+def test_fused_critics_give_the_fast_updates_losses(critic):
+    """``algorithm.fused_critics``: a fixed-seed run gives the fast update's losses and
+    parameters to float rounding (the twins' products are batched differently)."""
+    (logs0, p0, l0), (logs1, p1, l1) = (
+        fixed_seed_run(25, fast=True, fused_critics=f, **CRITICS[critic]) for f in (False, True))
+    assert type(l1.loss).__name__ == "FusedTwinSACLoss"
+    for a, b in zip(logs0, logs1):
+        for k in a:
+            assert b[k] == pytest.approx(a[k], rel=1e-4, abs=1e-6), k
+    for a, b in zip(p0, p1):
+        torch.testing.assert_close(b, a, rtol=1e-4, atol=1e-5)
+
+
+def test_fused_critics_checkpoints_load_into_the_fast_update():
+    torch.manual_seed(0)
+    a = make_learner(True, fused_critics=True)
+    a.buffer.extend(transitions())
+    for _ in range(3):
+        a.update()
+    b = make_learner(True)
+    b.load_state_dict(a.state_dict())
+    td = transitions(8)
+    qa = a.loss._vmap_qnetworkN0(td.clone(), a.loss.qvalue_network_params).get(Q_VALUE)
+    qb = b.loss._vmap_qnetworkN0(td.clone(), b.loss.qvalue_network_params).get(Q_VALUE)
+    assert qa.shape == qb.shape == (2, 8, 2, 1)  # (twins, batch, agents, 1)
+    torch.testing.assert_close(qa, qb, rtol=1e-6, atol=1e-6)
+
+
+def test_fused_critics_need_the_fast_update():
+    from uwmarl.rl.config import AlgorithmConfig
+    from uwmarl.rl.learner import validate_algorithm
+    from uwmarl.rl.registry import build_learner
+    from uwmarl.utils import ConfigError
+
+    with pytest.raises(ConfigError, match="needs algorithm.fast_update=true"):
+        make_learner(False, fused_critics=True)
+    with pytest.raises(ConfigError, match="algorithm.fused_critics=true"):
+        validate_algorithm(AlgorithmConfig(fused_critics=True))
+    with pytest.raises(ConfigError, match="algorithm.fused_critics=true"):
+        build_learner(AlgorithmConfig(name="ppo", n_agents=1, fused_critics=True), obs_dim=6,
+                      action_spec=Bounded(-1.0, 1.0, shape=(1, 2)), n_agents=1)

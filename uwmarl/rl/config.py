@@ -88,6 +88,12 @@ class AlgorithmConfig:
     batched matrix products (:class:`uwmarl.rl.nets.StackedMLP`) instead of MultiAgentMLP's
     vmapped functional calls, fused Adam, replay rows indexed directly, foreach gradient
     clipping. Its checkpoints hold the stacked networks (a checkpoint records the switch)."""
+    fused_critics: bool = False
+    """SAC family, with ``fast_update``: the twin critics evaluated in one call of the stacked
+    networks, both twins' weights as one batched product per layer, instead of SACLoss's
+    ``vmap`` over the twins (:class:`uwmarl.rl.learner.FusedTwinSACLoss`). The same update to
+    float rounding, not bit-equal to ``fast_update`` alone (so a recipe's run changes in its
+    last bits when it is switched); checkpoints are interchangeable."""
     compile: bool = False
     """SAC family: the update's forward pass (batch preparation and SACLoss; the backward runs
     the compiled backward) under ``torch.compile(dynamic=False)``; the optimiser steps and the

@@ -8,7 +8,7 @@ soft-updated targets, fixed or tuned alpha, Adam per parameter group, one backwa
 losses per update, and a uniform replay buffer. The algorithms differ only in the critic's inputs
 and the agent count. Fields of ``AlgorithmConfig`` it reads: hidden, depth, lr, gamma, tau, alpha,
 alpha_auto, target_entropy, buffer_size, batch_size, updates_per_frame, warmup_frames, grad_clip,
-reward_scale, loss_function, n_step, fast_update, compile, actor_ema, team_critic,
+reward_scale, loss_function, n_step, fast_update, fused_critics, compile, actor_ema, team_critic,
 share_actor_params, share_critic_params, actor_own_critic.
 
 Every learner offers the same surface to the training loop: ``behaviour(td)`` (collector policy),
@@ -101,6 +101,32 @@ def validate_algorithm(params) -> None:
     work; the learners repeat them): a one-line ConfigError naming the key."""
     _check_loss_function(params.loss_function)
     check_matmul_precision(params.matmul_precision)
+    _check_fused_critics(params.fused_critics, params.fast_update)
+
+
+def _check_fused_critics(fused: bool, fast: bool) -> None:
+    if fused and not fast:
+        raise ConfigError("algorithm.fused_critics=true evaluates the stacked networks of the fast "
+                          "update: it needs algorithm.fast_update=true")
+
+
+class FusedTwinSACLoss(SACLoss):
+    """TorchRL's :class:`~torchrl.objectives.SACLoss` whose twin critics are evaluated in one call
+    of the stacked networks (``algorithm.fused_critics``): SACLoss keeps the twins' parameters
+    stacked on a leading dimension and maps a functional call over it with ``vmap``; here those
+    stacked parameters are swapped into the critic as they are, the input TensorDict is expanded
+    to the twins, and :meth:`uwmarl.rl.nets.StackedMLP.members_forward` runs both twins as one
+    batched product per layer. Every other part of the loss (targets, alpha, the actor loss, the
+    reductions) is SACLoss's own; the output is what the ``vmap`` gives, to float rounding."""
+
+    def _make_vmap(self):
+        super()._make_vmap()
+        self._vmap_qnetworkN0 = self._twins_call  # the (None, 0) map: one input, stacked params
+
+    def _twins_call(self, tensordict: TensorDictBase, params) -> TensorDictBase:
+        out = tensordict.expand(params.batch_size[0], *tensordict.batch_size)
+        with params.to_module(self.qvalue_network, preserve_module_state=False):
+            return self.qvalue_network(out)
 
 
 def _check_loss_function(name: str) -> None:
@@ -181,6 +207,7 @@ class OffPolicyLearner:
         loss_function: str,
         n_step: int = 1,
         fast_update: bool = False,
+        fused_critics: bool = False,
         compile: bool = False,
         actor_ema: float | None = None,
         matmul_precision: str = "highest",
@@ -196,6 +223,7 @@ class OffPolicyLearner:
         if share_critic_params and team_critic:
             raise ConfigError("algorithm.share_critic_params=true shares per-AUV critics: it "
                               "needs algorithm.team_critic=false (a team critic is one already)")
+        _check_fused_critics(fused_critics, fast_update)
         if n_step < 1:
             raise ConfigError(f"algorithm.n_step={n_step} must be >= 1")
         if updates_per_frame < 0:
@@ -221,7 +249,7 @@ class OffPolicyLearner:
                                   ego=ego, own_action_grad=actor_own_critic and ego)  # fmt: skip
         # target entropy per AUV: log pi_i is per agent (..., N), so -A, not -N A as "auto" gives
         tgt_ent = -float(action_spec.shape[-1]) if target_entropy is None else target_entropy
-        self.loss = SACLoss(
+        self.loss = (FusedTwinSACLoss if fused_critics else SACLoss)(
             actor_network=self.actor,
             qvalue_network=self.qvalue,
             num_qvalue_nets=2,
@@ -438,6 +466,7 @@ def off_policy_kwargs(params) -> dict:
         "loss_function": params.loss_function,
         "n_step": params.n_step,
         "fast_update": params.fast_update,
+        "fused_critics": params.fused_critics,
         "compile": params.compile,
         "actor_ema": params.actor_ema,
         "matmul_precision": params.matmul_precision,

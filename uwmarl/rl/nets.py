@@ -50,6 +50,8 @@ class StackedMLP(nn.Module):
 
     def forward(self, *inputs: torch.Tensor) -> torch.Tensor:
         x = torch.cat(inputs, -1) if len(inputs) > 1 else inputs[0]
+        if self.weight_0.ndim == 4:  # an ensemble's weights stacked in front (members_forward)
+            return self.members_forward(x)
         batch, n = x.shape[:-2], self.n_agents
         if self.centralised:  # every network reads the joint input
             h = x.reshape(1, -1, n * x.shape[-1])
@@ -69,6 +71,41 @@ class StackedMLP(nn.Module):
         if h.shape[0] != n:  # one shared network: every agent gets its output
             h = h.expand(n, -1, -1)
         return h.transpose(0, 1).reshape(*batch, n, h.shape[-1])
+
+    def members_forward(self, x: torch.Tensor) -> torch.Tensor:
+        """E members of an ensemble of this network in one call: every weight and bias carries
+        a leading member dimension E (weight_i (E, P, out, in)), as when an ensemble's stacked
+        parameters are swapped in with ``TensorDict.to_module``, and the input (E, ..., N, F)
+        holds member e's input at index e. Returns (E, ..., N, n_agent_outputs): member e's
+        output at index e, what E separate calls (or a ``vmap`` over the members) compute, to
+        float rounding. Each layer is one ``baddbmm`` over the E x P networks; a shared network
+        (P = 1) reads its N agents' inputs as N x M rows of one product."""
+        e, batch, n = x.shape[0], x.shape[1:-2], self.n_agents
+        p = self.weight_0.shape[-3]
+        if self.centralised:  # every network reads the joint input: (E, 1, M, N F)
+            h = x.reshape(e, 1, -1, n * x.shape[-1])
+            if p > 1:
+                h = h.expand(e, p, -1, -1)
+        elif p == 1:  # one shared network over the N agents' inputs: (E, 1, M N, F)
+            h = x.reshape(e, 1, -1, x.shape[-1])
+        else:  # network i reads agent i's input: (E, N, M, F)
+            h = x.reshape(e, -1, n, x.shape[-1]).transpose(1, 2)
+        rows = h.shape[-2]
+        h = h.reshape(e * p, rows, h.shape[-1])
+        for i in range(self.n_layers):
+            w, b = getattr(self, f"weight_{i}"), getattr(self, f"bias_{i}")
+            h = torch.baddbmm(b.reshape(e * p, 1, -1), h,
+                              w.mT.reshape(e * p, w.shape[-1], w.shape[-2]))
+            if i < self.n_layers - 1:
+                h = self.activation(h)
+        out = h.shape[-1]
+        if self.centralised:  # (E, P, M, out): network i's output is agent i's
+            h = h.reshape(e, p, -1, out).expand(e, n, -1, out).transpose(1, 2)
+        elif p == 1:  # (E, M N, out): row order is (batch, agent)
+            return h.reshape(e, *batch, n, out)
+        else:
+            h = h.reshape(e, n, -1, out).transpose(1, 2)
+        return h.reshape(e, *batch, n, out)
 
 
 class _DirectWrite:
@@ -187,7 +224,9 @@ class _EgoJointMLP(nn.Module):
 
     def forward(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
         x = torch.cat([obs, action], -1)  # (..., N, F)
-        joint = x[..., self.order, :]  # (..., N, N, F): row i in AUV i's order
+        # a member-stacked call (StackedMLP.members_forward) stacks this buffer too: E equal copies
+        order = self.order if self.order.ndim == 2 else self.order[0]
+        joint = x[..., order, :]  # (..., N, N, F): row i in AUV i's order
         if self.own_action_grad:
             joint = torch.cat([joint[..., :1, :], joint[..., 1:, :].detach()], -2)
         return self.mlp(joint.flatten(-2))
