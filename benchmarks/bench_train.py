@@ -25,6 +25,7 @@ timing collection (env + policy) and learning (buffer + gradient updates) separa
 
     python benchmarks/bench_train.py                     # update rates at 1 and 2 threads
     python benchmarks/bench_train.py --hidden 128        # the same with 128-unit networks
+    python benchmarks/bench_train.py --hidden 128 --shared   # the recipes' networks
     python benchmarks/bench_train.py --compile --threads-list 1   # also the compiled update
     python benchmarks/bench_train.py --precision medium  # also bfloat16 matmuls (AMX CPUs)
     python benchmarks/bench_train.py --profile           # where the stock update's time goes
@@ -113,11 +114,14 @@ def stock_masac(*, obs_dim: int, spec, n_agents: int, hidden: int, batch_size: i
 
 def update_rates(threads_list: list[int], rounds: int, n_updates: int,
                  hidden: int | None = None, compile: bool = False,
-                 precision: str | None = None) -> None:
+                 precision: str | None = None, shared: bool = False) -> None:
     """Updates/s of the stock composition, the project's learner and its fast update, with
     ``hidden`` units per layer (default: Table I's 256) in every network of all three; with
     ``precision`` also the fast update and the stock composition under that float32 matmul
-    precision (``algorithm.matmul_precision``)."""
+    precision (``algorithm.matmul_precision``). ``shared``: the project's learners with the
+    recipes' networks (one actor shared by the AUVs, the shared ego-ordered centralised critic,
+    own-action gradients), which have no stock form: the stock peer is left out and the fused
+    critics are compared with the fast update."""
     from uwmarl.envs import AUVTrackingEnv, EnvConfig
     from uwmarl.rl.checkpoint import spec_sizes
     from uwmarl.rl.config import AlgorithmConfig
@@ -130,6 +134,8 @@ def update_rates(threads_list: list[int], rounds: int, n_updates: int,
     params = AlgorithmConfig(alpha_auto=True)
     if hidden is not None:
         params.hidden = hidden
+    if shared:
+        params.share_actor_params = params.share_critic_params = params.actor_own_critic = True
     data = _transitions(20_000, n, obs_dim, spec.shape[-1])
     learners = {}
     torch.manual_seed(0)
@@ -137,7 +143,8 @@ def update_rates(threads_list: list[int], rounds: int, n_updates: int,
                            batch_size=params.batch_size, buffer_size=params.buffer_size,
                            lr=params.lr, gamma=params.gamma, tau=params.tau)  # fmt: skip
     buf.extend(data)
-    learners["stock"] = upd
+    if not shared:
+        learners["stock"] = upd
     variants = [("masac", False, False, False, "highest"),
                 ("masac fast_update", True, False, False, "highest"),
                 ("masac fast_update + fused critics", True, True, False, "highest")]
@@ -152,7 +159,7 @@ def update_rates(threads_list: list[int], rounds: int, n_updates: int,
         learner = build_learner(params, obs_dim=obs_dim, action_spec=spec, n_agents=n)
         learner.buffer.extend(data)
         learners[name] = learner.update
-    if precision is not None:  # the peer under the same precision
+    if precision is not None and not shared:  # the peer under the same precision
         def stock_at_precision():
             with matmul_precision(precision):
                 upd()
@@ -161,8 +168,10 @@ def update_rates(threads_list: list[int], rounds: int, n_updates: int,
     print(f"machine: {platform.machine()} {platform.processor() or ''}, torch {torch.__version__};"
           f" update rates, N = {n}, D_obs = {obs_dim}, hidden {params.hidden}, batch "
           f"{params.batch_size}, best of {rounds} rounds of {n_updates} updates")  # fmt: skip
-    ratios = {f"{k} / stock": (k, "stock") for k in learners if k.startswith("masac fast")}
-    if precision is not None:
+    ratios = ({"fused critics / fast_update": ("masac fast_update + fused critics",
+                                               "masac fast_update")} if shared else
+              {f"{k} / stock": (k, "stock") for k in learners if k.startswith("masac fast")})
+    if precision is not None and not shared:
         ratios[f"stock + {precision} / stock"] = (f"stock + {precision}", "stock")
     print("| threads | " + " | ".join(f"{k} updates/s" for k in learners) + " | "
           + " | ".join(ratios) + " |")
@@ -235,6 +244,8 @@ def main() -> None:
     ap.add_argument("--precision", choices=["high", "medium"], default=None,
                     help="also time the fast update and the stock composition under this float32 "
                          "matmul precision (algorithm.matmul_precision)")
+    ap.add_argument("--shared", action="store_true",
+                    help="the recipes' shared networks (the stock peer left out)")
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--num-envs", type=int, default=16)
     ap.add_argument("--steps-per-batch", type=int, default=50)
@@ -246,7 +257,7 @@ def main() -> None:
         return
     if not args.loop:
         update_rates(args.threads_list, args.rounds, args.updates, args.hidden, args.compile,
-                     args.precision)
+                     args.precision, args.shared)
         return
     torch.set_num_threads(args.threads)
     torch.manual_seed(0)
