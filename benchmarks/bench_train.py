@@ -138,12 +138,12 @@ def update_rates(threads_list: list[int], rounds: int, n_updates: int,
         params.share_actor_params = params.share_critic_params = params.actor_own_critic = True
     data = _transitions(20_000, n, obs_dim, spec.shape[-1])
     learners = {}
-    torch.manual_seed(0)
-    upd, buf = stock_masac(obs_dim=obs_dim, spec=spec, n_agents=n, hidden=params.hidden,
-                           batch_size=params.batch_size, buffer_size=params.buffer_size,
-                           lr=params.lr, gamma=params.gamma, tau=params.tau)  # fmt: skip
-    buf.extend(data)
     if not shared:
+        torch.manual_seed(0)
+        upd, buf = stock_masac(obs_dim=obs_dim, spec=spec, n_agents=n, hidden=params.hidden,
+                               batch_size=params.batch_size, buffer_size=params.buffer_size,
+                               lr=params.lr, gamma=params.gamma, tau=params.tau)  # fmt: skip
+        buf.extend(data)
         learners["stock"] = upd
     variants = [("masac", False, False, False, "highest"),
                 ("masac fast_update", True, False, False, "highest"),

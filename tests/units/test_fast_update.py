@@ -273,12 +273,24 @@ CRITICS = {
 
 
 @pytest.mark.parametrize("critic", list(CRITICS))
-def test_fused_critics_give_the_fast_updates_losses(critic):
+def test_fused_critics_give_the_fast_updates_losses(critic, monkeypatch):
     """``algorithm.fused_critics``: a fixed-seed run gives the fast update's losses and
-    parameters to float rounding (the twins' products are batched differently)."""
-    (logs0, p0, l0), (logs1, p1, l1) = (
-        fixed_seed_run(25, fast=True, fused_critics=f, **CRITICS[critic]) for f in (False, True))
-    assert type(l1.loss).__name__ == "FusedTwinSACLoss"
+    parameters to float rounding (the twins' products are batched differently), and its critic
+    calls do run as one member-stacked call (three per update: target, critic loss, actor loss)."""
+    calls = {False: 0, True: 0}
+    fused = False
+    original = StackedMLP.members_forward
+
+    def counted(self, x):
+        calls[fused] += 1
+        return original(self, x)
+
+    monkeypatch.setattr(StackedMLP, "members_forward", counted)
+    runs = []
+    for fused in (False, True):
+        runs.append(fixed_seed_run(25, fast=True, fused_critics=fused, **CRITICS[critic]))
+    (logs0, p0, _), (logs1, p1, _) = runs
+    assert calls == {False: 0, True: 3 * 25}
     for a, b in zip(logs0, logs1):
         for k in a:
             assert b[k] == pytest.approx(a[k], rel=1e-4, abs=1e-6), k
