@@ -233,6 +233,63 @@ def test_own_critic_needs_the_shared_centralised_critic():
             assert (a is None and b is None) or torch.equal(a, b)
 
 
+@pytest.mark.parametrize("fast", [False, True])
+@pytest.mark.parametrize("n", [2, 3])
+def test_critic_without_mate_observations_reads_own_observation_and_every_action(n, fast):
+    """``critic_mate_obs=False``: Q_i(o_i, a_i, a_-i), one network shared by the AUVs. A
+    team-mate's observation does not move Q_i, its action does, its own observation does;
+    swapping two AUVs swaps their values (the team-mates' actions in AUV i's order); the
+    network's input is D_obs + N A wide; with ``actor_own_critic`` only a_i's gradient is
+    non-zero in Q_i; the stacked form computes the same values from the same seed."""
+    env, td = _batch(n)
+    obs_dim = spec_sizes(env)[0]
+    inp = td.reshape(-1).select(OBS, ("agents", "action"))
+    kw = {"share_critic_params": True, "share_actor_params": True, "actor_own_critic": True,
+          "critic_mate_obs": False}
+    torch.manual_seed(7)
+    learner = _learner("masac", n, env, fast_update=fast, **kw)
+
+    def q_of(batch):
+        return learner.qvalue(batch.clone()).get(("agents", "state_action_value"))
+
+    q = q_of(inp)
+    moved = inp.clone()
+    moved.get(OBS)[:, 1] += 1.0  # AUV 1's observation
+    torch.testing.assert_close(q_of(moved)[:, 0], q[:, 0])
+    assert not torch.allclose(q_of(moved)[:, 1], q[:, 1])
+    acted = inp.clone()
+    acted.get(("agents", "action"))[:, 1] *= -1  # AUV 1's action
+    assert not torch.allclose(q_of(acted)[:, 0], q[:, 0])
+    if n == 2:  # swapping the two AUVs swaps their values
+        torch.testing.assert_close(q_of(inp.apply(lambda x: x.flip(1))), q.flip(1))
+    first = next(iter(learner.qvalue.parameters()))
+    assert obs_dim + 2 * n in first.shape and n * (obs_dim + 2) not in first.shape
+    a = inp.clone().get(("agents", "action")).requires_grad_(True)
+    batch = inp.clone()
+    batch.set(("agents", "action"), a)
+    qa = learner.qvalue(batch).get(("agents", "state_action_value"))
+    g = torch.autograd.grad(qa[:, 0].sum(), a)[0]
+    assert g[:, 0].abs().sum() > 0 and g[:, 1:].abs().sum() == 0
+    torch.manual_seed(7)
+    other = _learner("masac", n, env, fast_update=not fast, **kw)
+    q_other = other.qvalue(inp.clone()).get(("agents", "state_action_value"))
+    torch.testing.assert_close(q_other, q, rtol=1e-5, atol=1e-5)
+
+
+@pytest.mark.parametrize("name, n, kw", [("masac", 2, {}), ("masac", 2, {"team_critic": True}),
+                                         ("isac", 2, {"share_critic_params": True}),
+                                         ("sac", 1, {})])  # fmt: skip
+def test_critic_without_mate_observations_needs_the_shared_centralised_critic(name, n, kw):
+    from uwmarl.rl.learner import validate_algorithm
+
+    params = AlgorithmConfig(name=name, critic_mate_obs=False, **kw)
+    params.centralised_critic = name == "masac"
+    with pytest.raises(ConfigError, match="algorithm.critic_mate_obs=false"):
+        validate_algorithm(params)
+    with pytest.raises(ConfigError, match="algorithm.critic_mate_obs=false"):
+        _learner(name, n, _env(n), critic_mate_obs=False, **kw)
+
+
 def test_a_shared_critic_of_one_auv_is_the_one_network_sac_has():
     env = _env(1)
     sizes = [sum(p.numel() for p in _learner("sac", 1, env, share_critic_params=s).qvalue

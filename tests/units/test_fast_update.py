@@ -262,11 +262,14 @@ def test_members_forward_is_each_members_own_call(centralised, share, n_agents, 
 
 
 #: the critic forms the fused call serves: MASAC's per-AUV centralised critics, its ego-ordered
-#: shared critic with own-action gradients (the recipes'), ISAC's per-AUV and shared critics
+#: shared critic with own-action gradients (the recipes'), the same reading only its own
+#: observation and every action (critic_mate_obs=false), ISAC's per-AUV and shared critics
 CRITICS = {
     "centralised": {},
     "ego shared": {"share_actor_params": True, "share_critic_params": True,
                    "actor_own_critic": True},
+    "ego shared, own observation": {"share_actor_params": True, "share_critic_params": True,
+                                    "actor_own_critic": True, "critic_mate_obs": False},
     "decentralised": {"centralised": False},
     "decentralised shared": {"centralised": False, "share_critic_params": True},
 }

@@ -46,6 +46,12 @@ class AlgorithmConfig:
     cooperative coupling eq 42 does not have). Decentralised critics (``isac``, ``sac``) route
     this way by construction (a no-op there); not with per-AUV unshared centralised critics or a
     team critic."""
+    critic_mate_obs: bool = True
+    """The shared centralised critic (``share_critic_params``): AUV i's critic reads its
+    team-mates' observations too, Q_i(o_i, a_i, o_-i, a_-i). False: only its own observation
+    and every AUV's action, Q_i(o_i, a_i, a_-i) (centralised in the actions; the team-mates'
+    positions and velocities relative to AUV i are in o_i already), an input of D_obs + N A
+    instead of N (D_obs + A). Not with other critics."""
     share_actor_params: bool = False
     """All AUVs use one actor network (parameter sharing); false: one actor per AUV."""
     hidden: int = 256

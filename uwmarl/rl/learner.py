@@ -9,7 +9,7 @@ losses per update, and a uniform replay buffer. The algorithms differ only in th
 and the agent count. Fields of ``AlgorithmConfig`` it reads: hidden, depth, lr, gamma, tau, alpha,
 alpha_auto, target_entropy, buffer_size, batch_size, updates_per_frame, warmup_frames, grad_clip,
 reward_scale, loss_function, n_step, fast_update, fused_critics, compile, actor_ema, team_critic,
-share_actor_params, share_critic_params, actor_own_critic.
+share_actor_params, share_critic_params, actor_own_critic, critic_mate_obs.
 
 Every learner offers the same surface to the training loop: ``behaviour(td)`` (collector policy),
 ``actor`` (the learned policy module), ``policy`` (the deployed one: ``actor``, or its weight
@@ -102,6 +102,15 @@ def validate_algorithm(params) -> None:
     _check_loss_function(params.loss_function)
     check_matmul_precision(params.matmul_precision)
     _check_fused_critics(params.fused_critics, params.fast_update)
+    _check_critic_mate_obs(params.critic_mate_obs, params.centralised_critic
+                           and params.share_critic_params and not params.team_critic)
+
+
+def _check_critic_mate_obs(mate_obs: bool, ego: bool) -> None:
+    if not mate_obs and not ego:
+        raise ConfigError("algorithm.critic_mate_obs=false is a form of the shared centralised "
+                          "critic: it needs algorithm.centralised_critic=true, "
+                          "share_critic_params=true, team_critic=false")
 
 
 def _check_fused_critics(fused: bool, fast: bool) -> None:
@@ -190,6 +199,7 @@ class OffPolicyLearner:
         share_actor_params: bool,
         share_critic_params: bool = False,
         actor_own_critic: bool = False,
+        critic_mate_obs: bool = True,
         hidden: int,
         depth: int,
         lr: float,
@@ -232,6 +242,7 @@ class OffPolicyLearner:
         if actor_own_critic and (centralised or team_critic) and not ego:
             raise ConfigError("algorithm.actor_own_critic=true needs the shared centralised "
                               "critic: algorithm.share_critic_params=true, team_critic=false")
+        _check_critic_mate_obs(critic_mate_obs, ego)
         self.n_agents = n_agents
         self.device = device = torch.device(device)
         # the action bounds parametrise the actor's distribution: on the device from the start
@@ -246,7 +257,8 @@ class OffPolicyLearner:
                                   share_params=team_critic or (share_critic_params
                                                                and not centralised),
                                   hidden=hidden, depth=depth, stacked=fast_update,
-                                  ego=ego, own_action_grad=actor_own_critic and ego)  # fmt: skip
+                                  ego=ego, own_action_grad=actor_own_critic and ego,
+                                  mate_obs=critic_mate_obs)  # fmt: skip
         # target entropy per AUV: log pi_i is per agent (..., N), so -A, not -N A as "auto" gives
         tgt_ent = -float(action_spec.shape[-1]) if target_entropy is None else target_entropy
         self.loss = (FusedTwinSACLoss if fused_critics else SACLoss)(
@@ -449,6 +461,7 @@ def off_policy_kwargs(params) -> dict:
         "share_actor_params": params.share_actor_params,
         "share_critic_params": params.share_critic_params,
         "actor_own_critic": params.actor_own_critic,
+        "critic_mate_obs": params.critic_mate_obs,
         "hidden": params.hidden,
         "depth": params.depth,
         "lr": params.lr,

@@ -209,23 +209,30 @@ def ego_order(n_agents: int) -> torch.Tensor:
 class _EgoJointMLP(nn.Module):
     """Q network body of the shared centralised critic: AUV i's input is every AUV's (o, a) in
     AUV i's own order (its own pair first, then its team-mates'), fed to one network shared by
-    the AUVs: Q_i(x, a) = Q(o_i, a_i, o_-i, a_-i).
+    the AUVs: Q_i(x, a) = Q(o_i, a_i, o_-i, a_-i). ``mate_obs=False``: the team-mates'
+    observations are left out, Q_i = Q(o_i, a_i, a_-i) (every AUV's action, in AUV i's order).
 
     ``own_action_grad``: in row i the team-mates' pairs are constants (detached), so a gradient
     of Q_i reaches only a_i: an actor loss summed over the AUVs then trains actor i on Q_i alone
     (eq 42). The values are unchanged, and the critic's own gradients too (they never flow
     through the inputs)."""
 
-    def __init__(self, mlp: nn.Module, n_agents: int, own_action_grad: bool = False) -> None:
+    def __init__(self, mlp: nn.Module, n_agents: int, own_action_grad: bool = False,
+                 mate_obs: bool = True) -> None:
         super().__init__()
         self.mlp = mlp
-        self.own_action_grad = own_action_grad
+        self.own_action_grad, self.mate_obs = own_action_grad, mate_obs
         self.register_buffer("order", ego_order(n_agents), persistent=False)
 
     def forward(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
-        x = torch.cat([obs, action], -1)  # (..., N, F)
         # a member-stacked call (StackedMLP.members_forward) stacks this buffer too: E equal copies
         order = self.order if self.order.ndim == 2 else self.order[0]
+        if not self.mate_obs:  # (o_i, a_i, a_-i): the actions in AUV i's order
+            acts = action[..., order, :]  # (..., N, N, A)
+            if self.own_action_grad:
+                acts = torch.cat([acts[..., :1, :], acts[..., 1:, :].detach()], -2)
+            return self.mlp(torch.cat([obs, acts.flatten(-2)], -1))
+        x = torch.cat([obs, action], -1)  # (..., N, F)
         joint = x[..., order, :]  # (..., N, N, F): row i in AUV i's order
         if self.own_action_grad:
             joint = torch.cat([joint[..., :1, :], joint[..., 1:, :].detach()], -2)
@@ -244,6 +251,7 @@ def make_qvalue(
     stacked: bool = False,
     ego: bool = False,
     own_action_grad: bool = False,
+    mate_obs: bool = True,
 ) -> ValueOperator:
     """Soft Q-critic per AUV (eqs 38-39).
 
@@ -252,18 +260,22 @@ def make_qvalue(
     single team critic (all outputs equal); without it, one Q(o_i, a_i) network for every
     agent. ``ego`` (with ``centralised``): one network shared by the AUVs, AUV i reading the joint
     input in its own order (:class:`_EgoJointMLP`), so the outputs differ per AUV;
-    ``own_action_grad`` (with ``ego``): Q_i's gradient reaches a_i only. Output (..., N, 1).
+    ``own_action_grad`` (with ``ego``): Q_i's gradient reaches a_i only; ``mate_obs=False``
+    (with ``ego``): Q_i(o_i, a_i, a_-i), no team-mate observation. Output (..., N, 1).
     """
     if own_action_grad and not ego:
         raise ValueError("own_action_grad needs the ego-ordered critic")
+    if not mate_obs and not ego:
+        raise ValueError("mate_obs=False is a form of the ego-ordered critic")
     if ego:
         if not centralised or share_params:
             raise ValueError("an ego-ordered critic is centralised and not a team critic")
-        mlp = agent_mlp(stacked, n_agent_inputs=n_agents * (obs_dim + act_dim),
+        width = n_agents * (obs_dim + act_dim) if mate_obs else obs_dim + n_agents * act_dim
+        mlp = agent_mlp(stacked, n_agent_inputs=width,
                         n_agent_outputs=1, n_agents=n_agents, centralised=False,
                         share_params=True, depth=depth, num_cells=hidden,
                         activation_class=nn.ReLU)  # fmt: skip
-        return value_operator(stacked)(_EgoJointMLP(mlp, n_agents, own_action_grad),
+        return value_operator(stacked)(_EgoJointMLP(mlp, n_agents, own_action_grad, mate_obs),
                                        in_keys=[OBS, ACTION], out_keys=[Q_VALUE])  # fmt: skip
     mlp = agent_mlp(
         stacked,
