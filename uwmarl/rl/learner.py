@@ -22,7 +22,7 @@ from __future__ import annotations
 import copy
 
 import torch
-from tensordict import TensorDictBase
+from tensordict import TensorDict, TensorDictBase
 from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
 from torchrl.objectives import SACLoss, SoftUpdate, ValueEstimators
 
@@ -123,19 +123,29 @@ class FusedTwinSACLoss(SACLoss):
     """TorchRL's :class:`~torchrl.objectives.SACLoss` whose twin critics are evaluated in one call
     of the stacked networks (``algorithm.fused_critics``): SACLoss keeps the twins' parameters
     stacked on a leading dimension and maps a functional call over it with ``vmap``; here those
-    stacked parameters are swapped into the critic as they are, the input TensorDict is expanded
-    to the twins, and :meth:`uwmarl.rl.nets.StackedMLP.members_forward` runs both twins as one
-    batched product per layer. Every other part of the loss (targets, alpha, the actor loss, the
-    reductions) is SACLoss's own; the output is what the ``vmap`` gives, to float rounding."""
+    stacked parameters go to :meth:`uwmarl.rl.nets.StackedMLP.members_forward` as they are,
+    which runs both twins as one batched product per layer on the critic's inputs expanded to
+    the twins. Every other part of the loss (targets, alpha, the actor loss, the reductions) is
+    SACLoss's own; the output is what the ``vmap`` gives, to float rounding. Of the input only
+    the critic's in-keys are read and only its value is returned (what SACLoss reads of the
+    map's output)."""
 
     def _make_vmap(self):
         super()._make_vmap()
         self._vmap_qnetworkN0 = self._twins_call  # the (None, 0) map: one input, stacked params
+        body = self.qvalue_network.module  # nets._ObsActionMLP or nets._EgoJointMLP
+        self._twin_keys = [(("module", "mlp", f"weight_{i}"), ("module", "mlp", f"bias_{i}"))
+                           for i in range(body.mlp.n_layers)]  # fmt: skip
 
     def _twins_call(self, tensordict: TensorDictBase, params) -> TensorDictBase:
-        out = tensordict.expand(params.batch_size[0], *tensordict.batch_size)
-        with params.to_module(self.qvalue_network, preserve_module_state=False):
-            return self.qvalue_network(out)
+        e = params.batch_size[0]
+        obs_key, act_key = self.qvalue_network.in_keys
+        obs, act = tensordict.get(obs_key), tensordict.get(act_key)
+        weights = [(params.get(w), params.get(b)) for w, b in self._twin_keys]
+        q = self.qvalue_network.module.members(obs.expand(e, *obs.shape),
+                                               act.expand(e, *act.shape), weights)  # fmt: skip
+        return TensorDict({self.qvalue_network.out_keys[0]: q},
+                          batch_size=(e, *tensordict.batch_size), device=tensordict.device)
 
 
 def _check_loss_function(name: str) -> None:

@@ -72,16 +72,21 @@ class StackedMLP(nn.Module):
             h = h.expand(n, -1, -1)
         return h.transpose(0, 1).reshape(*batch, n, h.shape[-1])
 
-    def members_forward(self, x: torch.Tensor) -> torch.Tensor:
+    def members_forward(self, x: torch.Tensor, params=None) -> torch.Tensor:
         """E members of an ensemble of this network in one call: every weight and bias carries
         a leading member dimension E (weight_i (E, P, out, in)), as when an ensemble's stacked
         parameters are swapped in with ``TensorDict.to_module``, and the input (E, ..., N, F)
         holds member e's input at index e. Returns (E, ..., N, n_agent_outputs): member e's
         output at index e, what E separate calls (or a ``vmap`` over the members) compute, to
         float rounding. Each layer is one ``baddbmm`` over the E x P networks; a shared network
-        (P = 1) reads its N agents' inputs as N x M rows of one product."""
+        (P = 1) reads its N agents' inputs as N x M rows of one product. ``params``: the
+        members' ``[(weight_i, bias_i), ...]`` passed in instead of swapped in (the same
+        tensors, the same computation)."""
+        if params is None:
+            params = [(getattr(self, f"weight_{i}"), getattr(self, f"bias_{i}"))
+                      for i in range(self.n_layers)]  # fmt: skip
         e, batch, n = x.shape[0], x.shape[1:-2], self.n_agents
-        p = self.weight_0.shape[-3]
+        p = params[0][0].shape[-3]
         if self.centralised:  # every network reads the joint input: (E, 1, M, N F)
             h = x.reshape(e, 1, -1, n * x.shape[-1])
             if p > 1:
@@ -92,8 +97,7 @@ class StackedMLP(nn.Module):
             h = x.reshape(e, -1, n, x.shape[-1]).transpose(1, 2)
         rows = h.shape[-2]
         h = h.reshape(e * p, rows, h.shape[-1])
-        for i in range(self.n_layers):
-            w, b = getattr(self, f"weight_{i}"), getattr(self, f"bias_{i}")
+        for i, (w, b) in enumerate(params):
             h = torch.baddbmm(b.reshape(e * p, 1, -1), h,
                               w.mT.reshape(e * p, w.shape[-1], w.shape[-2]))
             if i < self.n_layers - 1:
@@ -199,6 +203,11 @@ class _ObsActionMLP(nn.Module):
     def forward(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
         return self.mlp(torch.cat([obs, action], -1))
 
+    def members(self, obs: torch.Tensor, action: torch.Tensor, params) -> torch.Tensor:
+        """E members' values in one call (:meth:`StackedMLP.members_forward`): inputs
+        (E, ..., N, F), ``params`` the members' stacked ``[(weight_i, bias_i), ...]``."""
+        return self.mlp.members_forward(torch.cat([obs, action], -1), params)
+
 
 def ego_order(n_agents: int) -> torch.Tensor:
     """(N, N) agent indices: row i = i first, then the others in index order."""
@@ -225,18 +234,26 @@ class _EgoJointMLP(nn.Module):
         self.register_buffer("order", ego_order(n_agents), persistent=False)
 
     def forward(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
-        # a member-stacked call (StackedMLP.members_forward) stacks this buffer too: E equal copies
+        return self.mlp(self._joint(obs, action))
+
+    def members(self, obs: torch.Tensor, action: torch.Tensor, params) -> torch.Tensor:
+        """E members' values in one call (see :meth:`_ObsActionMLP.members`)."""
+        return self.mlp.members_forward(self._joint(obs, action), params)
+
+    def _joint(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
+        """(..., N, F_in): row i is AUV i's critic input."""
+        # parameters swapped in for a member-stacked call stack this buffer too: E equal copies
         order = self.order if self.order.ndim == 2 else self.order[0]
         if not self.mate_obs:  # (o_i, a_i, a_-i): the actions in AUV i's order
             acts = action[..., order, :]  # (..., N, N, A)
             if self.own_action_grad:
                 acts = torch.cat([acts[..., :1, :], acts[..., 1:, :].detach()], -2)
-            return self.mlp(torch.cat([obs, acts.flatten(-2)], -1))
+            return torch.cat([obs, acts.flatten(-2)], -1)
         x = torch.cat([obs, action], -1)  # (..., N, F)
         joint = x[..., order, :]  # (..., N, N, F): row i in AUV i's order
         if self.own_action_grad:
             joint = torch.cat([joint[..., :1, :], joint[..., 1:, :].detach()], -2)
-        return self.mlp(joint.flatten(-2))
+        return joint.flatten(-2)
 
 
 def make_qvalue(
