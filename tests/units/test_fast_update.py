@@ -284,9 +284,9 @@ def test_fused_critics_give_the_fast_updates_losses(critic, monkeypatch):
     fused = False
     original = StackedMLP.members_forward
 
-    def counted(self, x):
+    def counted(self, x, params=None):
         calls[fused] += 1
-        return original(self, x)
+        return original(self, x, params)
 
     monkeypatch.setattr(StackedMLP, "members_forward", counted)
     runs = []
