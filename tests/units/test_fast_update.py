@@ -319,13 +319,36 @@ def test_fused_critics_checkpoints_load_into_the_fast_update():
 def test_fused_critics_need_the_fast_update():
     from uwmarl.rl.config import AlgorithmConfig
     from uwmarl.rl.learner import validate_algorithm
-    from uwmarl.rl.registry import build_learner
     from uwmarl.utils import ConfigError
 
     with pytest.raises(ConfigError, match="needs algorithm.fast_update=true"):
         make_learner(False, fused_critics=True)
     with pytest.raises(ConfigError, match="algorithm.fused_critics=true"):
         validate_algorithm(AlgorithmConfig(fused_critics=True))
-    with pytest.raises(ConfigError, match="algorithm.fused_critics=true"):
-        build_learner(AlgorithmConfig(name="ppo", n_agents=1, fused_critics=True), obs_dim=6,
-                      action_spec=Bounded(-1.0, 1.0, shape=(1, 2)), n_agents=1)
+
+
+
+def test_ppo_trains_the_same_with_the_sac_familys_fused_critics():
+    """A recipe that fuses the SAC family's twin critics (``recipe=scratch_v9``) runs PPO too:
+    PPO has no twin critics, so its learner is built and trained exactly as without the switch
+    (as with ``fast_update``)."""
+    from uwmarl.envs import AUVTrackingEnv, EnvConfig
+    from uwmarl.rl.checkpoint import spec_sizes
+    from uwmarl.rl.config import AlgorithmConfig
+    from uwmarl.rl.registry import build_learner
+
+    states = []
+    for fused in (False, True):
+        env = AUVTrackingEnv(EnvConfig(n_agents=1, random_start=True), num_envs=4, seed=1)
+        obs_dim, spec = spec_sizes(env)
+        torch.manual_seed(0)
+        params = AlgorithmConfig(name="ppo", n_agents=1, hidden=16, batch_size=8, ppo_epochs=1,
+                                 fast_update=True, fused_critics=fused)  # fmt: skip
+        learner = build_learner(params, obs_dim=obs_dim, action_spec=spec, n_agents=1)
+        with torch.no_grad():
+            td = env.rollout(8, learner.actor, break_when_any_done=False)
+        learner.observe(td)
+        states.append({k: v.clone() for k, v in learner.state_dict()["loss"].items()})
+    assert states[0].keys() == states[1].keys()
+    for k in states[0]:
+        assert torch.equal(states[0][k], states[1][k]), k

@@ -99,7 +99,9 @@ class AlgorithmConfig:
     networks, both twins' weights as one batched product per layer, instead of SACLoss's
     ``vmap`` over the twins (:class:`uwmarl.rl.learner.FusedTwinSACLoss`). The same update to
     float rounding, not bit-equal to ``fast_update`` alone (so a recipe's run changes in its
-    last bits when it is switched); checkpoints are interchangeable."""
+    last bits when it is switched); checkpoints are interchangeable. PPO has no twin critics and
+    trains the same with or without it (as with ``fast_update``), so a recipe that sets it runs
+    every algorithm."""
     compile: bool = False
     """SAC family: the update's forward pass (batch preparation and SACLoss; the backward runs
     the compiled backward) under ``torch.compile(dynamic=False)``; the optimiser steps and the

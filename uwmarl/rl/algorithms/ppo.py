@@ -153,9 +153,8 @@ def build_ppo(params, *, obs_dim: int, action_spec, n_agents: int, device="cpu")
     if params.compile:
         raise ConfigError("algorithm.compile=true compiles the SAC family's update (masac, isac, "
                           "sac), not ppo's")  # fmt: skip
-    if params.fused_critics:
-        raise ConfigError("algorithm.fused_critics=true fuses the SAC family's twin critics "
-                          "(masac, isac, sac); ppo has none")  # fmt: skip
+    # algorithm.fast_update and algorithm.fused_critics are the SAC family's update: PPO (no twin
+    # critics) trains the same with or without them, so a recipe that sets them runs PPO too
     return PPOLearner(
         obs_dim=obs_dim, action_spec=action_spec, n_agents=n_agents, device=device,
         centralised=params.centralised_critic, share_actor_params=params.share_actor_params,
