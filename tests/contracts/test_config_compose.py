@@ -98,17 +98,6 @@ def test_every_recipe_passes_the_entry_checks(recipe, profile, root):
 
 
 
-def _leaves(node, prefix=()) -> dict:
-    """Flattened ``{dotted key: value}`` of a plain (nested dict) config."""
-    out = {}
-    for k, v in node.items():
-        if isinstance(v, dict):
-            out.update(_leaves(v, (*prefix, k)))
-        else:
-            out[".".join((*prefix, k))] = v
-    return out
-
-
 STACKED = [r for r in RECIPES
            if "defaults" in OmegaConf.load(CONF / "recipe" / f"{r}.yaml")]  # fmt: skip
 
@@ -121,11 +110,13 @@ def test_each_line_of_a_recipe_is_a_difference_from_its_base(recipe):
     own = OmegaConf.to_container(OmegaConf.load(CONF / "recipe" / f"{recipe}.yaml"))
     base = next(d for d in own.pop("defaults") if d != "_self_")
     assert f"recipe={base}" in (CONF / "recipe" / f"{recipe}.yaml").read_text()
-    cfg = _leaves(OmegaConf.to_container(compose(f"recipe={recipe}", "env=train",
-                                                 profile="default"), resolve=True))
-    ref = _leaves(OmegaConf.to_container(compose(f"recipe={base}", "env=train",
-                                                 profile="default"), resolve=True))
+    from uwmarl.rl.train import _flat_hparams as leaves  # nested config -> {dotted key: value}
+
+    cfg = leaves(OmegaConf.to_container(compose(f"recipe={recipe}", "env=train",
+                                                profile="default"), resolve=True))
+    ref = leaves(OmegaConf.to_container(compose(f"recipe={base}", "env=train",
+                                                profile="default"), resolve=True))
     changed = {k for k in cfg.keys() | ref.keys() if cfg.get(k) != ref.get(k)}
-    stated = _leaves(own)
+    stated = leaves(own)
     assert changed == set(stated)
     assert all(cfg[k] == v for k, v in stated.items())

@@ -245,17 +245,16 @@ def test_direct_write_is_the_librarys_write_without_from_any(monkeypatch):
 @pytest.mark.parametrize("n_agents", [1, 3])
 @pytest.mark.parametrize("batch", [(5,), (4, 3)])
 def test_members_forward_is_each_members_own_call(centralised, share, n_agents, batch):
-    """Member-stacked weights swapped in (as SACLoss stacks its twins): one call gives, at index
-    e, what member e's own weights give on member e's input."""
+    """Member-stacked weights (as SACLoss stacks its twins): one call gives, at index e, what
+    member e's own weights give on member e's input."""
     kw = dict(n_agent_inputs=7, n_agent_outputs=3, n_agents=n_agents, centralised=centralised,
               share_params=share, depth=2, num_cells=16, activation_class=nn.ReLU)  # fmt: skip
     torch.manual_seed(0)
     nets = [StackedMLP(**kw) for _ in range(3)]
     members = torch.stack([TensorDict.from_module(m) for m in nets]).detach()
     x = torch.randn(3, *batch, n_agents, 7)
-    module = StackedMLP(**kw)
-    with members.to_module(module):
-        y = module(x)
+    params = [(members.get(f"weight_{i}"), members.get(f"bias_{i}")) for i in range(3)]
+    y = StackedMLP(**kw).members_forward(x, params)
     assert y.shape == (3, *batch, n_agents, 3)
     for e, net in enumerate(nets):
         torch.testing.assert_close(y[e], net(x[e]), rtol=1e-6, atol=1e-6)
@@ -348,6 +347,7 @@ def test_ppo_trains_the_same_with_the_sac_familys_fused_critics():
         with torch.no_grad():
             td = env.rollout(8, learner.actor, break_when_any_done=False)
         learner.observe(td)
+        assert learner.updates > 0  # it trained
         states.append({k: v.clone() for k, v in learner.state_dict()["loss"].items()})
     assert states[0].keys() == states[1].keys()
     for k in states[0]:

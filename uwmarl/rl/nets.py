@@ -50,8 +50,6 @@ class StackedMLP(nn.Module):
 
     def forward(self, *inputs: torch.Tensor) -> torch.Tensor:
         x = torch.cat(inputs, -1) if len(inputs) > 1 else inputs[0]
-        if self.weight_0.ndim == 4:  # an ensemble's weights stacked in front (members_forward)
-            return self.members_forward(x)
         batch, n = x.shape[:-2], self.n_agents
         if self.centralised:  # every network reads the joint input
             h = x.reshape(1, -1, n * x.shape[-1])
@@ -72,19 +70,14 @@ class StackedMLP(nn.Module):
             h = h.expand(n, -1, -1)
         return h.transpose(0, 1).reshape(*batch, n, h.shape[-1])
 
-    def members_forward(self, x: torch.Tensor, params=None) -> torch.Tensor:
-        """E members of an ensemble of this network in one call: every weight and bias carries
-        a leading member dimension E (weight_i (E, P, out, in)), as when an ensemble's stacked
-        parameters are swapped in with ``TensorDict.to_module``, and the input (E, ..., N, F)
-        holds member e's input at index e. Returns (E, ..., N, n_agent_outputs): member e's
-        output at index e, what E separate calls (or a ``vmap`` over the members) compute, to
-        float rounding. Each layer is one ``baddbmm`` over the E x P networks; a shared network
-        (P = 1) reads its N agents' inputs as N x M rows of one product. ``params``: the
-        members' ``[(weight_i, bias_i), ...]`` passed in instead of swapped in (the same
-        tensors, the same computation)."""
-        if params is None:
-            params = [(getattr(self, f"weight_{i}"), getattr(self, f"bias_{i}"))
-                      for i in range(self.n_layers)]  # fmt: skip
+    def members_forward(self, x: torch.Tensor, params) -> torch.Tensor:
+        """E members of an ensemble of this network in one call: ``params`` holds the members'
+        ``[(weight_i, bias_i), ...]`` with a leading member dimension E (weight_i (E, P, out,
+        in)), as SACLoss stacks its twin critics, and the input (E, ..., N, F) holds member e's
+        input at index e. Returns (E, ..., N, n_agent_outputs): member e's output at index e,
+        what E separate calls (or a ``vmap`` over the members) compute, to float rounding. Each
+        layer is one ``baddbmm`` over the E x P networks; a shared network (P = 1) reads its N
+        agents' inputs as N x M rows of one product."""
         e, batch, n = x.shape[0], x.shape[1:-2], self.n_agents
         p = params[0][0].shape[-3]
         if self.centralised:  # every network reads the joint input: (E, 1, M, N F)
@@ -242,18 +235,17 @@ class _EgoJointMLP(nn.Module):
 
     def _joint(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
         """(..., N, F_in): row i is AUV i's critic input."""
-        # parameters swapped in for a member-stacked call stack this buffer too: E equal copies
-        order = self.order if self.order.ndim == 2 else self.order[0]
         if not self.mate_obs:  # (o_i, a_i, a_-i): the actions in AUV i's order
-            acts = action[..., order, :]  # (..., N, N, A)
-            if self.own_action_grad:
-                acts = torch.cat([acts[..., :1, :], acts[..., 1:, :].detach()], -2)
-            return torch.cat([obs, acts.flatten(-2)], -1)
-        x = torch.cat([obs, action], -1)  # (..., N, F)
-        joint = x[..., order, :]  # (..., N, N, F): row i in AUV i's order
+            return torch.cat([obs, self._ego_rows(action).flatten(-2)], -1)
+        return self._ego_rows(torch.cat([obs, action], -1)).flatten(-2)
+
+    def _ego_rows(self, x: torch.Tensor) -> torch.Tensor:
+        """(..., N, F) -> (..., N, N, F): row i holds the AUVs' entries in AUV i's order, the
+        team-mates' ones constants with ``own_action_grad``."""
+        rows = x[..., self.order, :]
         if self.own_action_grad:
-            joint = torch.cat([joint[..., :1, :], joint[..., 1:, :].detach()], -2)
-        return joint.flatten(-2)
+            rows = torch.cat([rows[..., :1, :], rows[..., 1:, :].detach()], -2)
+        return rows
 
 
 def make_qvalue(
