@@ -276,18 +276,54 @@ def test_critic_without_mate_observations_reads_own_observation_and_every_action
     torch.testing.assert_close(q_other, q, rtol=1e-5, atol=1e-5)
 
 
-@pytest.mark.parametrize("name, n, kw", [("masac", 2, {}), ("masac", 2, {"team_critic": True}),
-                                         ("isac", 2, {"share_critic_params": True}),
-                                         ("sac", 1, {})])  # fmt: skip
-def test_critic_without_mate_observations_needs_the_shared_centralised_critic(name, n, kw):
+@pytest.mark.parametrize("kw", [{}, {"team_critic": True}])
+def test_critic_without_mate_observations_needs_the_shared_centralised_critic(kw):
+    """masac's per-AUV critics and its team critic read every observation and have no
+    own-observation form: a one-line error naming the key, at the CLI's precheck and in the
+    learner."""
     from uwmarl.rl.learner import validate_algorithm
 
-    params = AlgorithmConfig(name=name, critic_mate_obs=False, **kw)
-    params.centralised_critic = name == "masac"
+    params = AlgorithmConfig(name="masac", critic_mate_obs=False, **kw)
     with pytest.raises(ConfigError, match="algorithm.critic_mate_obs=false"):
         validate_algorithm(params)
     with pytest.raises(ConfigError, match="algorithm.critic_mate_obs=false"):
-        _learner(name, n, _env(n), critic_mate_obs=False, **kw)
+        _learner("masac", 2, _env(2), critic_mate_obs=False, **kw)
+
+
+@pytest.mark.parametrize("name, n, kw", [("isac", 2, {}),
+                                         ("isac", 2, {"share_critic_params": True}),
+                                         ("sac", 1, {}),
+                                         ("ppo", 1, {"ppo_epochs": 1})])  # fmt: skip
+def test_a_decentralised_critic_trains_the_same_without_mate_observations(name, n, kw):
+    """A decentralised critic reads no team-mate's observation anyway, so a recipe that leaves
+    them out of masac's critic (``recipe=scratch_v10``) runs isac, sac and ppo unchanged: the
+    same networks, and the same losses on the same batch, bit for bit."""
+    from uwmarl.rl.learner import validate_algorithm
+
+    validate_algorithm(AlgorithmConfig(name=name, centralised_critic=False, critic_mate_obs=False,
+                                       **kw))  # fmt: skip
+    learners, losses = [], []
+    for mate_obs in (True, False):
+        env, td = _batch(n)  # a fresh env each time: PPO collects its own rollout
+        torch.manual_seed(3)
+        learner = _learner(name, n, env, centralised_critic=False, critic_mate_obs=mate_obs, **kw)
+        learners.append(learner.state_dict()["loss"])
+        if name == "ppo":
+            with torch.no_grad():
+                td = env.rollout(8, learner.actor, break_when_any_done=False)
+            torch.manual_seed(4)
+            learner.observe(td)
+            assert learner.updates > 0
+            losses.append(learner.state_dict()["loss"])
+        else:
+            batch = prepare_batch(td.reshape(-1).select(*STORED_KEYS), reward_scale=1e-3,
+                                  team=False)  # fmt: skip
+            torch.manual_seed(4)
+            losses.append({k: v.detach() for k, v in learner.losses(batch).items()})
+    for a, b in (learners, losses):
+        assert a.keys() == b.keys()
+        for k in a:
+            assert torch.equal(a[k], b[k]), k
 
 
 def test_a_shared_critic_of_one_auv_is_the_one_network_sac_has():

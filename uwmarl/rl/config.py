@@ -51,7 +51,9 @@ class AlgorithmConfig:
     team-mates' observations too, Q_i(o_i, a_i, o_-i, a_-i). False: only its own observation
     and every AUV's action, Q_i(o_i, a_i, a_-i) (centralised in the actions; the team-mates'
     positions and velocities relative to AUV i are in o_i already), an input of D_obs + N A
-    instead of N (D_obs + A). Not with other critics."""
+    instead of N (D_obs + A). A decentralised critic (isac, sac, PPO's value) reads no
+    team-mate's observation anyway and trains the same; not with masac's per-AUV or team
+    critics."""
     share_actor_params: bool = False
     """All AUVs use one actor network (parameter sharing); false: one actor per AUV."""
     hidden: int = 256

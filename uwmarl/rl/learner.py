@@ -102,15 +102,21 @@ def validate_algorithm(params) -> None:
     _check_loss_function(params.loss_function)
     check_matmul_precision(params.matmul_precision)
     _check_fused_critics(params.fused_critics, params.fast_update)
-    _check_critic_mate_obs(params.critic_mate_obs, params.centralised_critic
-                           and params.share_critic_params and not params.team_critic)
+    _check_critic_mate_obs(params.critic_mate_obs, centralised=params.centralised_critic,
+                           team=params.team_critic, shared=params.share_critic_params)
 
 
-def _check_critic_mate_obs(mate_obs: bool, ego: bool) -> None:
-    if not mate_obs and not ego:
+def _check_critic_mate_obs(mate_obs: bool, *, centralised: bool, team: bool,
+                           shared: bool) -> None:
+    """``critic_mate_obs=false`` is a form of the shared ego-ordered centralised critic. A
+    decentralised critic (isac, sac, PPO's value) reads no team-mate's observation anyway, so
+    there it trains the same (as ``actor_own_critic`` does); a per-AUV or team critic reading
+    every observation has no such form."""
+    ego = centralised and shared and not team
+    if not mate_obs and (centralised or team) and not ego:
         raise ConfigError("algorithm.critic_mate_obs=false is a form of the shared centralised "
-                          "critic: it needs algorithm.centralised_critic=true, "
-                          "share_critic_params=true, team_critic=false")
+                          "critic: it needs algorithm.share_critic_params=true, "
+                          "team_critic=false")
 
 
 def _check_fused_critics(fused: bool, fast: bool) -> None:
@@ -185,7 +191,45 @@ def deployed_policy(actor: torch.nn.Module, rate: float | None):
     return average.module, average
 
 
-class OffPolicyLearner:
+class LearnerState:
+    """What every learner's checkpoint holds in the same form: the networks (targets and
+    log-alpha included, all in ``self.loss``), the deployed weight average when there is one
+    (``self._average`` / ``self.policy``), the optimisers and the counters. A learner adds its
+    own entries (the replay buffer) through ``_extra_state`` / ``_load_extra_state``."""
+
+    def state_dict(self) -> dict:
+        """Everything needed to continue exactly."""
+        state = {
+            "loss": self.loss.state_dict(),
+            "optimisers": {k: o.state_dict() for k, o in self.optimisers.items()},
+            **self._extra_state(),
+        }
+        if self._average is not None:
+            state["policy"] = self.policy.state_dict()
+        return state
+
+    def load_policy_state(self, state: dict) -> None:
+        """The deployed policy's weights from a ``state_dict`` (the networks, without the
+        optimisers or a replay buffer): what evaluation needs of a checkpoint."""
+        self.loss.load_state_dict(state["loss"])
+        if self._average is not None:
+            self.policy.load_state_dict(state["policy"])
+
+    def load_state_dict(self, state: dict) -> None:
+        self.load_policy_state(state)
+        for k, o in self.optimisers.items():
+            o.load_state_dict(state["optimisers"][k])
+        self._load_extra_state(state)
+
+    def _extra_state(self) -> dict:
+        return {"counters": {"frames": self.frames, "updates": self.updates}}
+
+    def _load_extra_state(self, state: dict) -> None:
+        self.frames = state["counters"]["frames"]
+        self.updates = state["counters"]["updates"]
+
+
+class OffPolicyLearner(LearnerState):
     """SAC-family learner: actors, twin critics, targets, alpha, optimisers, replay buffer.
 
     Args:
@@ -252,7 +296,8 @@ class OffPolicyLearner:
         if actor_own_critic and (centralised or team_critic) and not ego:
             raise ConfigError("algorithm.actor_own_critic=true needs the shared centralised "
                               "critic: algorithm.share_critic_params=true, team_critic=false")
-        _check_critic_mate_obs(critic_mate_obs, ego)
+        _check_critic_mate_obs(critic_mate_obs, centralised=centralised, team=team_critic,
+                               shared=share_critic_params)
         self.n_agents = n_agents
         self.device = device = torch.device(device)
         # the action bounds parametrise the actor's distribution: on the device from the start
@@ -268,7 +313,7 @@ class OffPolicyLearner:
                                                                and not centralised),
                                   hidden=hidden, depth=depth, stacked=fast_update,
                                   ego=ego, own_action_grad=actor_own_critic and ego,
-                                  mate_obs=critic_mate_obs)  # fmt: skip
+                                  mate_obs=critic_mate_obs or not ego)  # fmt: skip
         # target entropy per AUV: log pi_i is per agent (..., N), so -A, not -N A as "auto" gives
         tgt_ent = -float(action_spec.shape[-1]) if target_entropy is None else target_entropy
         self.loss = (FusedTwinSACLoss if fused_critics else SACLoss)(
@@ -414,30 +459,13 @@ class OffPolicyLearner:
 
     # ------------------------------------------------------------------ state
 
-    def state_dict(self) -> dict:
-        """Everything needed to continue exactly: networks, targets, log-alpha (all in the loss
-        module), optimisers, replay buffer and counters."""
-        state = {
-            "loss": self.loss.state_dict(),
-            "optimisers": {k: o.state_dict() for k, o in self.optimisers.items()},
-            "buffer": buffer_state(self.buffer),
-            "counters": {"frames": self.frames, "updates": self.updates, "credit": self._credit},
-        }
-        if self._average is not None:
-            state["policy"] = self.policy.state_dict()
-        return state
+    def _extra_state(self) -> dict:
+        """The replay buffer and the update credit, besides :class:`LearnerState`'s entries."""
+        return {"buffer": buffer_state(self.buffer),
+                "counters": {"frames": self.frames, "updates": self.updates,
+                             "credit": self._credit}}  # fmt: skip
 
-    def load_policy_state(self, state: dict) -> None:
-        """The deployed policy's weights from a ``state_dict`` (the networks, without the
-        optimisers and the replay buffer): what evaluation needs of a checkpoint."""
-        self.loss.load_state_dict(state["loss"])
-        if self._average is not None:
-            self.policy.load_state_dict(state["policy"])
-
-    def load_state_dict(self, state: dict) -> None:
-        self.load_policy_state(state)
-        for k, o in self.optimisers.items():
-            o.load_state_dict(state["optimisers"][k])
+    def _load_extra_state(self, state: dict) -> None:
         load_buffer_state(self.buffer, state["buffer"])
         c = state["counters"]
         self.frames, self.updates, self._credit = c["frames"], c["updates"], c["credit"]

@@ -17,14 +17,14 @@ from tensordict import TensorDictBase
 from torchrl.objectives import ClipPPOLoss, ValueEstimators
 
 from uwmarl.keys import ACTION, DONE, LOG_PROB, REWARD, TERMINATED, V_VALUE
-from uwmarl.rl.learner import check_finite, deployed_policy, prepare_batch
+from uwmarl.rl.learner import LearnerState, check_finite, deployed_policy, prepare_batch
 from uwmarl.rl.nets import make_actor, make_value
 from uwmarl.rl.registry import register_algorithm
 from uwmarl.utils import ConfigError, matmul_precision
 from uwmarl.utils.device import check_matmul_precision
 
 
-class PPOLearner:
+class PPOLearner(LearnerState):
     """Clipped PPO with GAE. Arguments: see :class:`uwmarl.rl.config.AlgorithmConfig`."""
 
     def __init__(
@@ -125,27 +125,6 @@ class PPOLearner:
                 for k, v in out.items():
                     logs[f"loss/{k[5:]}"] = logs.get(f"loss/{k[5:]}", 0.0) + float(v.detach())
         return {k: v / count for k, v in logs.items()}
-
-    def state_dict(self) -> dict:
-        state = {"loss": self.loss.state_dict(),
-                 "optimisers": {k: o.state_dict() for k, o in self.optimisers.items()},
-                 "counters": {"frames": self.frames, "updates": self.updates}}  # fmt: skip
-        if self._average is not None:
-            state["policy"] = self.policy.state_dict()
-        return state
-
-    def load_policy_state(self, state: dict) -> None:
-        """The networks of a ``state_dict`` (no optimisers): what evaluation needs."""
-        self.loss.load_state_dict(state["loss"])
-        if self._average is not None:
-            self.policy.load_state_dict(state["policy"])
-
-    def load_state_dict(self, state: dict) -> None:
-        self.load_policy_state(state)
-        for k, o in self.optimisers.items():
-            o.load_state_dict(state["optimisers"][k])
-        self.frames = state["counters"]["frames"]
-        self.updates = state["counters"]["updates"]
 
 
 @register_algorithm("ppo", single_agent=True, off_policy=False, doc="clipped PPO with GAE, one AUV")
